@@ -1,0 +1,133 @@
+"""The dm_env contract shared by both families: specs, actions, episode bookkeeping.
+
+Each family module (`dmc`, `gym_adapter`) only says how to reset its simulator and
+how to apply one action in the task's own units; everything the agent relies on
+lives here once: actions in [-1, 1] rescaled to the task's bounds, action repeat,
+the time-limit override, FIRST/MID/LAST with the right discounts, and step()
+after LAST starting a new episode.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+
+_MID, _LAST = dm_env.StepType.MID, dm_env.StepType.LAST
+_ZERO, _ONE = np.float32(0.0), np.float32(1.0)
+
+
+class TaskEnvironment(dm_env.Environment, abc.ABC):
+    """A task with a flat float32 observation and actions in [-1, 1].
+
+    Discounts: a termination gives LAST with discount 0, a time-limit end LAST with
+    discount 1, both at once discount 0. Rewards and discounts are float32 scalars.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        observation_size: int,
+        action_minimum: np.ndarray,
+        action_maximum: np.ndarray,
+        *,
+        action_repeat: int = 1,
+        time_limit: int | None = None,
+    ):
+        self.name = name
+        self._action_repeat = action_repeat
+        self._time_limit = time_limit
+        low = np.asarray(action_minimum, np.float64)
+        high = np.asarray(action_maximum, np.float64)
+        self._action_scale = (high - low) / 2.0
+        self._action_offset = (high + low) / 2.0
+        self.action_minimum, self.action_maximum = low, high
+        self._unit_bounds = bool(np.all(low == -1.0) and np.all(high == 1.0))
+        self._obs_spec = specs.Array((observation_size,), np.float32, "observation")
+        self._act_spec = specs.BoundedArray(low.shape, np.float32, -1.0, 1.0, "action")
+        self._reward_spec = specs.Array((), np.float32, "reward")
+        self._discount_spec = specs.BoundedArray((), np.float32, 0.0, 1.0, "discount")
+        self._action_shape = self._act_spec.shape
+        self._needs_reset = True
+        self._episode_steps = 0
+
+    # --- What each family provides -------------------------------------------------
+
+    @abc.abstractmethod
+    def _reset_task(self) -> np.ndarray:
+        """Starts an episode; returns the flat float32 observation."""
+
+    @abc.abstractmethod
+    def _step_task(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool]:
+        """Applies one action in the task's units: `(obs, reward, terminated, truncated)`."""
+
+    @abc.abstractmethod
+    def render(self, height: int = 480, width: int = 640, camera: int | str | None = None) -> np.ndarray:
+        """An RGB frame `(height, width, 3)` uint8 of the current state, off-screen."""
+
+    @property
+    @abc.abstractmethod
+    def frame_rate(self) -> float:
+        """Agent steps per second of simulated time (the video frame rate)."""
+
+    # --- dm_env.Environment ---------------------------------------------------------
+
+    def reset(self) -> dm_env.TimeStep:
+        self._needs_reset = False
+        self._episode_steps = 0
+        return dm_env.restart(self._reset_task())
+
+    def step(self, action) -> dm_env.TimeStep:
+        if self._needs_reset:
+            return self.reset()
+        action = self._to_task_units(action)
+        reward = 0.0
+        terminated = truncated = False
+        for _ in range(self._action_repeat):
+            obs, r, terminated, truncated = self._step_task(action)
+            reward += r
+            if terminated or truncated:
+                break
+        self._episode_steps += 1
+        if self._time_limit is not None and self._episode_steps >= self._time_limit:
+            truncated = True
+        reward = np.float32(reward)
+        if terminated:
+            self._needs_reset = True
+            return dm_env.TimeStep(_LAST, reward, _ZERO, obs)
+        if truncated:
+            self._needs_reset = True
+            return dm_env.TimeStep(_LAST, reward, _ONE, obs)
+        return dm_env.TimeStep(_MID, reward, _ONE, obs)
+
+    def _to_task_units(self, action) -> np.ndarray:
+        action = np.asarray(action)
+        if action.shape != self._action_shape:
+            raise ValueError(
+                f"{self.name}: action has shape {action.shape}, expected {self._act_spec.shape} "
+                f"(one value in [-1, 1] per actuator)."
+            )
+        # One comparison on the hot path; it is also False for NaN.
+        if not (np.abs(action) <= 1.0).all():
+            if not np.isfinite(action).all():
+                raise ValueError(f"{self.name}: action contains NaN or inf: {action}.")
+            # Values outside [-1, 1] (e.g. tanh round-off) are clipped, as the bounds say.
+            action = np.clip(action, -1.0, 1.0)
+        if self._unit_bounds:
+            return action
+        return action * self._action_scale + self._action_offset
+
+    def observation_spec(self) -> specs.Array:
+        return self._obs_spec
+
+    def action_spec(self) -> specs.BoundedArray:
+        return self._act_spec
+
+    def reward_spec(self) -> specs.Array:
+        return self._reward_spec
+
+    def discount_spec(self) -> specs.BoundedArray:
+        return self._discount_spec

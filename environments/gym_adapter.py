@@ -1,0 +1,116 @@
+"""Gymnasium environments with continuous (Box) actions as TaskEnvironments.
+
+`terminated` ends the episode with discount 0, `truncated` (the time limit) with
+discount 1, both together with discount 0. The first reset uses the seed; later
+resets continue the environment's own generator, so a seed fixes every episode.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from environments.base import TaskEnvironment
+
+
+@functools.cache
+def registered_ids() -> frozenset[str]:
+    """Every id in Gymnasium's registry (continuous or not)."""
+    import gymnasium
+
+    return frozenset(gymnasium.registry)
+
+
+@functools.cache
+def listed_ids() -> tuple[str, ...]:
+    """The MuJoCo tasks, in their newest version: what `--list` shows."""
+    import gymnasium
+
+    newest: dict[str, tuple[int, str]] = {}
+    for env_id, spec in gymnasium.registry.items():
+        entry = spec.entry_point if isinstance(spec.entry_point, str) else ""
+        if "gymnasium.envs.mujoco" in entry and spec.version is not None:
+            if spec.version >= newest.get(spec.name, (-1, ""))[0]:
+                newest[spec.name] = (spec.version, env_id)
+    return tuple(sorted(env_id for _, env_id in newest.values()))
+
+
+class GymEnvironment(TaskEnvironment):
+    """A Gymnasium environment behind the project's dm_env contract."""
+
+    def __init__(self, env_id: str, seed: int, *, action_repeat: int = 1, time_limit: int | None = None):
+        import gymnasium
+
+        kwargs = {}
+        if time_limit is not None:
+            kwargs["max_episode_steps"] = time_limit * action_repeat
+        try:
+            env = gymnasium.make(env_id, render_mode="rgb_array", **kwargs)
+        except TypeError:  # An environment without rgb_array rendering.
+            env = gymnasium.make(env_id, **kwargs)
+        space = env.action_space
+        if not isinstance(space, gymnasium.spaces.Box):
+            env.close()
+            raise ValueError(
+                f"gym:{env_id} has {type(space).__name__} actions; SSPG and SAC need "
+                "continuous (Box) actions, e.g. gym:Hopper-v5 or gym:Pendulum-v1."
+            )
+        if not (np.isfinite(space.low).all() and np.isfinite(space.high).all()):
+            env.close()
+            raise ValueError(f"gym:{env_id} has unbounded actions; the [-1, 1] rescaling needs finite bounds.")
+        self._env = env
+        self._dtype = space.dtype
+        self._seed = seed
+        self._seeded = False
+        self._renderers: dict = {}
+        size = int(np.prod(env.observation_space.shape))
+        super().__init__(
+            f"gym:{env_id}", size, space.low, space.high, action_repeat=action_repeat, time_limit=time_limit
+        )
+
+    @property
+    def gym_env(self):
+        """The wrapped Gymnasium environment, for benchmarks and inspection."""
+        return self._env
+
+    def _reset_task(self) -> np.ndarray:
+        if self._seeded:
+            obs, _ = self._env.reset()
+        else:
+            obs, _ = self._env.reset(seed=self._seed)
+            self._seeded = True
+        return np.asarray(obs, np.float32).ravel()
+
+    def _step_task(self, action):
+        obs, reward, terminated, truncated, _ = self._env.step(action.astype(self._dtype, copy=False))
+        return np.asarray(obs, np.float32).ravel(), float(reward), bool(terminated), bool(truncated)
+
+    def render(self, height: int = 480, width: int = 640, camera: int | str | None = None) -> np.ndarray:
+        from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+        base = self._env.unwrapped
+        if not hasattr(base, "model") or not hasattr(base, "mujoco_renderer"):
+            raise ValueError(f"{self.name}: off-screen rendering at a chosen size needs a MuJoCo environment.")
+        key = (height, width, camera)
+        if key not in self._renderers:
+            vis = base.model.vis.global_
+            vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+            kwargs = {"camera_name": camera} if isinstance(camera, str) else {"camera_id": camera}
+            self._renderers[key] = MujocoRenderer(
+                base.model, base.data, base.mujoco_renderer.default_cam_config, width, height, **kwargs
+            )
+        return self._renderers[key].render("rgb_array")
+
+    @property
+    def frame_rate(self) -> float:
+        fps = self._env.metadata.get("render_fps")
+        if fps is None:
+            fps = 1.0 / self._env.unwrapped.dt
+        return float(fps) / self._action_repeat
+
+    def close(self):
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+        self._env.close()

@@ -1,0 +1,129 @@
+"""Task names, their parsing, and the one `make` entry point for both families.
+
+Names have the form `dmc:<domain>-<task>` (the DeepMind Control Suite and the
+project's own tasks in `environments/tasks/`) or `gym:<EnvId>` (Gymnasium
+environments with continuous actions).
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+
+from environments.base import TaskEnvironment
+
+FAMILIES = ("dmc", "gym")
+_LIST_HINT = "Run `python -m environments --list` to see every name."
+
+
+def parse_name(name: str) -> tuple[str, str]:
+    """Splits `family:rest` and checks the form of `rest` for its family.
+
+    Args:
+      name: e.g. `dmc:walker-walk` or `gym:Hopper-v5`.
+
+    Returns:
+      `(family, rest)`.
+
+    Raises:
+      ValueError: the name is not of a form this module knows.
+    """
+    if not isinstance(name, str) or ":" not in name:
+        guess = _close_matches(str(name).replace("_", "-"), list_names())
+        hint = f" Did you mean {', '.join(guess)}?" if guess else ""
+        raise ValueError(
+            f"Task name {name!r} has no family prefix: expected 'dmc:<domain>-<task>' "
+            f"(e.g. 'dmc:walker-walk') or 'gym:<EnvId>' (e.g. 'gym:Hopper-v5').{hint} {_LIST_HINT}"
+        )
+    family, rest = name.split(":", 1)
+    if family not in FAMILIES:
+        raise ValueError(
+            f"Task name {name!r} has unknown family {family!r}: expected one of "
+            f"{', '.join(f + ':' for f in FAMILIES)}. {_LIST_HINT}"
+        )
+    if family == "dmc" and (rest.count("-") < 1 or rest.startswith("-") or rest.endswith("-")):
+        raise ValueError(
+            f"Task name {name!r} is not of the form 'dmc:<domain>-<task>' "
+            f"(e.g. 'dmc:walker-walk', 'dmc:ball_in_cup-catch'). {_LIST_HINT}"
+        )
+    if family == "gym" and not rest:
+        raise ValueError(f"Task name {name!r} is missing the environment id, e.g. 'gym:Hopper-v5'.")
+    return family, rest
+
+
+def make(
+    name: str,
+    seed: int = 0,
+    *,
+    action_repeat: int = 1,
+    time_limit: int | None = None,
+) -> TaskEnvironment:
+    """Builds the named task as a `dm_env.Environment`.
+
+    Args:
+      name: `dmc:<domain>-<task>` or `gym:<EnvId>`; see `list_names()`.
+      seed: seeds the task's randomness; the same seed gives the same episodes.
+      action_repeat: each agent action is applied this many times; rewards are summed.
+      time_limit: episode length in agent steps (after action repeat), replacing the
+        task's own limit; the episode then ends as LAST with discount 1.
+
+    Returns:
+      An environment with a flat float32 observation and actions in [-1, 1].
+
+    Raises:
+      ValueError: unknown name, wrong form, discrete actions or bad options.
+    """
+    family, rest = parse_name(name)
+    if not isinstance(action_repeat, int) or action_repeat < 1:
+        raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}.")
+    if time_limit is not None and (not isinstance(time_limit, int) or time_limit < 1):
+        raise ValueError(f"time_limit must be None or an integer >= 1, got {time_limit!r}.")
+    if family == "dmc":
+        from environments import dmc
+
+        domain, task = rest.split("-", 1)
+        if (domain, task) not in dmc.all_tasks():
+            raise ValueError(_unknown(name, list_names("dmc")))
+        return dmc.DMCEnvironment(domain, task, seed, action_repeat=action_repeat, time_limit=time_limit)
+    from environments import gym_adapter
+
+    if rest not in gym_adapter.registered_ids():
+        raise ValueError(_unknown(name, [f"gym:{i}" for i in gym_adapter.registered_ids()]))
+    return gym_adapter.GymEnvironment(rest, seed, action_repeat=action_repeat, time_limit=time_limit)
+
+
+@functools.cache
+def _dmc_names() -> tuple[str, ...]:
+    from environments import dmc
+
+    return tuple(f"dmc:{d}-{t}" for d, t in dmc.all_tasks())
+
+
+@functools.cache
+def _gym_names() -> tuple[str, ...]:
+    from environments import gym_adapter
+
+    return tuple(f"gym:{i}" for i in gym_adapter.listed_ids())
+
+
+def list_names(family: str | None = None) -> list[str]:
+    """Every task name `make` accepts (Gymnasium: its MuJoCo tasks), sorted."""
+    names: list[str] = []
+    if family in (None, "dmc"):
+        names += _dmc_names()
+    if family in (None, "gym"):
+        names += _gym_names()
+    return sorted(names)
+
+
+def _close_matches(name: str, candidates: list[str]) -> list[str]:
+    lowered = {c.lower(): c for c in candidates}
+    hits = difflib.get_close_matches(name.lower(), list(lowered), n=5, cutoff=0.6)
+    return [lowered[h] for h in hits]
+
+
+def _unknown(name: str, candidates: list[str]) -> str:
+    matches = _close_matches(name, candidates)
+    hint = f" Close matches: {', '.join(matches)}." if matches else ""
+    return f"Unknown task {name!r}.{hint} {_LIST_HINT}"
+
