@@ -1,0 +1,65 @@
+"""The interfaces the agents are built from (after Acme's `acme.core`).
+
+An `Actor` acts in the environment and hands what it sees to an `Adder`, which
+turns the stream of timesteps into transitions in replay; a `Learner` samples
+replay and updates the networks the actor uses.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any
+
+import dm_env
+import numpy as np
+
+
+class Actor(abc.ABC):
+    """Chooses actions and observes their consequences."""
+
+    @abc.abstractmethod
+    def select_action(self, observation: np.ndarray) -> np.ndarray:
+        """An action in [-1, 1] for one observation."""
+
+    @abc.abstractmethod
+    def observe_first(self, timestep: dm_env.TimeStep) -> None:
+        """Sees the FIRST timestep of an episode."""
+
+    @abc.abstractmethod
+    def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
+        """Sees the action taken and the timestep it led to."""
+
+    def update(self) -> None:
+        """Pulls fresh weights (a no-op where actor and learner share the networks)."""
+
+
+class Learner(abc.ABC):
+    """Updates networks from replay."""
+
+    @abc.abstractmethod
+    def step(self) -> dict[str, Any]:
+        """One gradient update; returns its metrics (tensors, read lazily)."""
+
+    @abc.abstractmethod
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue learning exactly: networks, optimizers, alpha."""
+
+    @abc.abstractmethod
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restores what `state_dict` returned."""
+
+
+class Adder(abc.ABC):
+    """Writes the experience an actor sees into replay."""
+
+    @abc.abstractmethod
+    def add_first(self, timestep: dm_env.TimeStep) -> None:
+        """Starts an episode at its FIRST timestep."""
+
+    @abc.abstractmethod
+    def add(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
+        """Adds one step; writes every transition it completes."""
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Drops any partial episode."""

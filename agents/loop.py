@@ -1,0 +1,87 @@
+"""The environment loop: runs an actor in an environment and reports each episode."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import dm_env
+import numpy as np
+
+from agents.core import Actor
+
+
+class EnvironmentLoop:
+    """Drives `actor` in `environment` (after Acme's `EnvironmentLoop`).
+
+    Args:
+      environment: a dm_env environment.
+      actor: selects actions and observes timesteps; `update()` is called after each step
+        when `should_update` (that is where an `Agent` learns).
+      should_update: call `actor.update()` after every step.
+      on_episode: called with each episode's result dict.
+    """
+
+    def __init__(
+        self,
+        environment: dm_env.Environment,
+        actor: Actor,
+        *,
+        should_update: bool = True,
+        on_episode: Callable[[dict], None] | None = None,
+    ):
+        self._env = environment
+        self._actor = actor
+        self._should_update = should_update
+        self._on_episode = on_episode
+        self.total_steps = 0
+        self.total_episodes = 0
+
+    def run_episode(self, max_steps: int | None = None) -> dict:
+        """One episode (or `max_steps` of one); returns return, length and steps per second."""
+        start = time.perf_counter()
+        timestep = self._env.reset()
+        self._actor.observe_first(timestep)
+        episode_return, length = 0.0, 0
+        while not timestep.last() and (max_steps is None or length < max_steps):
+            action = self._actor.select_action(timestep.observation)
+            timestep = self._env.step(action)
+            self._actor.observe(action, timestep)
+            if self._should_update:
+                self._actor.update()
+            episode_return += float(timestep.reward)
+            length += 1
+        self.total_steps += length
+        self.total_episodes += 1
+        elapsed = time.perf_counter() - start
+        result = {
+            "episode_return": episode_return,
+            "episode_length": length,
+            "steps_per_second": length / elapsed if elapsed > 0 else float("inf"),
+            "total_steps": self.total_steps,
+            "total_episodes": self.total_episodes,
+        }
+        if self._on_episode is not None:
+            self._on_episode(result)
+        return result
+
+    def run(self, num_episodes: int | None = None, num_steps: int | None = None) -> list[dict]:
+        """Runs until `num_episodes` episodes or `num_steps` steps, whichever comes first.
+
+        With `num_steps`, the last episode is cut where the count is reached, so exactly
+        `num_steps` steps are taken. With neither, runs forever.
+        """
+        results: list[dict] = []
+        start_steps = self.total_steps
+        while num_episodes is None or len(results) < num_episodes:
+            remaining = None if num_steps is None else num_steps - (self.total_steps - start_steps)
+            if remaining is not None and remaining <= 0:
+                break
+            results.append(self.run_episode(max_steps=remaining))
+        return results
+
+
+def evaluate(environment: dm_env.Environment, actor: Actor, num_episodes: int) -> np.ndarray:
+    """Returns of `num_episodes` episodes without learning."""
+    loop = EnvironmentLoop(environment, actor, should_update=False)
+    return np.array([loop.run_episode()["episode_return"] for _ in range(num_episodes)])

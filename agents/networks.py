@@ -1,0 +1,121 @@
+"""Networks shared by SSPG and SAC: a tanh-squashed Gaussian policy and twin critics.
+
+The twin critics are one module whose weights carry a leading ensemble axis of 2,
+so both Q-functions run as one batched matmul per layer instead of two modules.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # As the authors' code (and pytorch-soft-actor-critic).
+_HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
+_LOG2 = math.log(2.0)
+
+
+def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
+    """`H = 0.5 * sum log(2 pi e sigma^2)` of a diagonal Gaussian (paper section 6.1).
+
+    Differentiable in `log_std`; the last axis is summed.
+    """
+    return log_std.sum(-1) + log_std.shape[-1] * (0.5 + _HALF_LOG_2PI)
+
+
+def _init(module: nn.Module) -> None:
+    # Xavier-uniform weights and zero biases, as the authors' code.
+    if isinstance(module, nn.Linear):
+        nn.init.xavier_uniform_(module.weight)
+        nn.init.zeros_(module.bias)
+
+
+def mlp(sizes: list[int]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU())
+    net = nn.Sequential(*layers)
+    net.apply(_init)
+    return net
+
+
+class PolicyOutput(NamedTuple):
+    """Samples of the policy at a batch of states.
+
+    Attributes:
+      action: `tanh(u)`, shape `[num_samples, batch, action_dim]`.
+      log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`.
+      entropy: closed-form entropy of the pre-tanh Gaussian, `[batch]`.
+      mean_action: `tanh(mu)`, `[batch, action_dim]`.
+    """
+
+    action: torch.Tensor
+    log_prob: torch.Tensor
+    entropy: torch.Tensor
+    mean_action: torch.Tensor
+
+
+class TanhGaussianPolicy(nn.Module):
+    """A Gaussian with state-dependent mean and log-std, squashed by tanh into [-1, 1]."""
+
+    def __init__(self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256)):
+        super().__init__()
+        self.action_dim = action_dim
+        self.net = mlp([obs_dim, *hidden, 2 * action_dim])
+
+    def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """`(mu, log_std)` of the pre-tanh Gaussian."""
+        mu, log_std = self.net(obs).chunk(2, dim=-1)
+        return mu, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def forward(self, obs: torch.Tensor, num_samples: int = 1) -> PolicyOutput:
+        """Reparameterised samples `a = tanh(mu + sigma * eps)` with their log-densities."""
+        mu, log_std = self.distribution(obs)
+        eps = torch.randn((num_samples, *mu.shape), dtype=mu.dtype, device=mu.device)
+        u = mu + log_std.exp() * eps
+        # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
+        log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
+        log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
+        return PolicyOutput(torch.tanh(u), log_prob, gaussian_entropy(log_std), torch.tanh(mu))
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """One action per state: `tanh(mu)` when deterministic, else a sample."""
+        mu, log_std = self.distribution(obs)
+        if deterministic:
+            return torch.tanh(mu)
+        return torch.tanh(mu + log_std.exp() * torch.randn_like(mu))
+
+
+class TwinCritic(nn.Module):
+    """Two Q-functions `Q_j(s, a)`, j = 1, 2, evaluated together as batched matmuls."""
+
+    def __init__(self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256), num_critics: int = 2):
+        super().__init__()
+        sizes = [obs_dim + action_dim, *hidden, 1]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+            weight = torch.empty(num_critics, fan_in, fan_out)
+            for w in weight:  # Xavier-uniform per critic, as for nn.Linear above.
+                nn.init.xavier_uniform_(w.T)
+            self.weights.append(nn.Parameter(weight))
+            self.biases.append(nn.Parameter(torch.zeros(num_critics, 1, fan_out)))
+        self.num_critics = num_critics
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Q-values of shape `[num_critics, *batch]` for `obs [*batch, D]`, `action [*batch, A]`."""
+        batch_shape = obs.shape[:-1]
+        x = torch.cat([obs, action], dim=-1).reshape(1, -1, obs.shape[-1] + action.shape[-1])
+        x = x.expand(self.num_critics, -1, -1)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = torch.baddbmm(b, x, w)
+            if i < last:
+                x = F.relu(x)
+        return x.reshape(self.num_critics, *batch_shape)
