@@ -1,0 +1,67 @@
+"""Small fakes for agent tests: a tiny environment and a counting learner."""
+
+from __future__ import annotations
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+from agents.core import Learner
+
+
+class FakeEnvironment(dm_env.Environment):
+    """Episodes of `episode_length` steps; observation `[episode, t, 0]`, reward `t`.
+
+    Ends in a termination (discount 0) when `terminate`, else a time limit (discount 1).
+    """
+
+    def __init__(self, episode_length: int = 5, obs_dim: int = 3, action_dim: int = 2, terminate: bool = False):
+        self._length = episode_length
+        self._obs_dim = obs_dim
+        self._action_dim = action_dim
+        self._terminate = terminate
+        self._episode = -1
+        self._t = 0
+        self.actions: list[np.ndarray] = []
+
+    def _obs(self) -> np.ndarray:
+        obs = np.zeros(self._obs_dim, np.float32)
+        obs[0], obs[1] = self._episode, self._t
+        return obs
+
+    def reset(self) -> dm_env.TimeStep:
+        self._episode += 1
+        self._t = 0
+        return dm_env.restart(self._obs())
+
+    def step(self, action) -> dm_env.TimeStep:
+        self.actions.append(np.asarray(action))
+        self._t += 1
+        reward = np.float32(self._t)
+        if self._t >= self._length:
+            discount = 0.0 if self._terminate else 1.0
+            return dm_env.TimeStep(dm_env.StepType.LAST, reward, np.float32(discount), self._obs())
+        return dm_env.transition(reward, self._obs(), np.float32(1.0))
+
+    def observation_spec(self):
+        return specs.Array((self._obs_dim,), np.float32)
+
+    def action_spec(self):
+        return specs.BoundedArray((self._action_dim,), np.float32, -1.0, 1.0)
+
+
+class CountingLearner(Learner):
+    """Counts its steps instead of learning."""
+
+    def __init__(self):
+        self.steps = 0
+
+    def step(self):
+        self.steps += 1
+        return {}
+
+    def state_dict(self):
+        return {"steps": self.steps}
+
+    def load_state_dict(self, state):
+        self.steps = state["steps"]
