@@ -38,7 +38,7 @@ def mlp(sizes: list[int]) -> nn.Sequential:
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
+            layers.append(nn.ReLU(inplace=True))  # In place: saves an allocation per layer.
     net = nn.Sequential(*layers)
     net.apply(_init)
     return net
@@ -117,5 +117,5 @@ class TwinCritic(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.baddbmm(b, x, w)
             if i < last:
-                x = F.relu(x)
+                x = F.relu(x, inplace=True)
         return x.reshape(self.num_critics, *batch_shape)
