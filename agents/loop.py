@@ -20,6 +20,8 @@ class EnvironmentLoop:
         when `should_update` (that is where an `Agent` learns).
       should_update: call `actor.update()` after every step.
       on_episode: called with each episode's result dict.
+      on_step: called with the total step count after every step (evaluation, logging).
+      should_stop: polled after every step; True ends the episode there (e.g. on SIGTERM).
     """
 
     def __init__(
@@ -29,11 +31,15 @@ class EnvironmentLoop:
         *,
         should_update: bool = True,
         on_episode: Callable[[dict], None] | None = None,
+        on_step: Callable[[int], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
     ):
         self._env = environment
         self._actor = actor
         self._should_update = should_update
         self._on_episode = on_episode
+        self._on_step = on_step
+        self._should_stop = should_stop
         self.total_steps = 0
         self.total_episodes = 0
 
@@ -51,6 +57,10 @@ class EnvironmentLoop:
                 self._actor.update()
             episode_return += float(timestep.reward)
             length += 1
+            if self._on_step is not None:
+                self._on_step(self.total_steps + length)
+            if self._should_stop is not None and self._should_stop():
+                break
         self.total_steps += length
         self.total_episodes += 1
         elapsed = time.perf_counter() - start
@@ -60,6 +70,7 @@ class EnvironmentLoop:
             "steps_per_second": length / elapsed if elapsed > 0 else float("inf"),
             "total_steps": self.total_steps,
             "total_episodes": self.total_episodes,
+            "complete": timestep.last(),
         }
         if self._on_episode is not None:
             self._on_episode(result)
@@ -78,6 +89,8 @@ class EnvironmentLoop:
             if remaining is not None and remaining <= 0:
                 break
             results.append(self.run_episode(max_steps=remaining))
+            if self._should_stop is not None and self._should_stop():
+                break
         return results
 
 

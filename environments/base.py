@@ -73,6 +73,14 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
     def frame_rate(self) -> float:
         """Agent steps per second of simulated time (the video frame rate)."""
 
+    @abc.abstractmethod
+    def rng_state(self) -> dict:
+        """The task's random state (tensors and plain values), for exact resumption."""
+
+    @abc.abstractmethod
+    def set_rng_state(self, state: dict) -> None:
+        """Restores `rng_state()`; the next reset() continues as the saved environment's would."""
+
     # --- dm_env.Environment ---------------------------------------------------------
 
     def reset(self) -> dm_env.TimeStep:

@@ -13,6 +13,7 @@ from typing import Callable
 
 import dm_env
 import numpy as np
+import torch
 
 from environments import tasks as custom_tasks
 from environments.base import TaskEnvironment
@@ -110,6 +111,18 @@ class DMCEnvironment(TaskEnvironment):
     @property
     def frame_rate(self) -> float:
         return 1.0 / (self._env.control_timestep() * self._action_repeat)
+
+    def rng_state(self) -> dict:
+        name, keys, pos, has_gauss, cached = self._env.task.random.get_state()
+        return {"name": name, "keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos),
+                "has_gauss": int(has_gauss), "cached_gaussian": float(cached)}
+
+    def set_rng_state(self, state: dict) -> None:
+        keys = state["keys"].numpy().astype(np.uint32)
+        self._env.task.random.set_state(
+            (state["name"], keys, state["pos"], state["has_gauss"], state["cached_gaussian"])
+        )
+        self._needs_reset = True
 
     def close(self):
         self._env.close()

@@ -109,6 +109,16 @@ class GymEnvironment(TaskEnvironment):
             fps = 1.0 / self._env.unwrapped.dt
         return float(fps) / self._action_repeat
 
+    def rng_state(self) -> dict:
+        return {"seeded": self._seeded, "np_random": self._env.unwrapped.np_random.bit_generator.state}
+
+    def set_rng_state(self, state: dict) -> None:
+        if state["seeded"]:
+            self._env.reset(seed=self._seed)  # Creates the generator; its state is then replaced.
+            self._env.unwrapped.np_random.bit_generator.state = state["np_random"]
+        self._seeded = bool(state["seeded"])
+        self._needs_reset = True
+
     def close(self):
         for renderer in self._renderers.values():
             renderer.close()

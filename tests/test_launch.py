@@ -1,0 +1,204 @@
+"""`train(config)` end to end: files, resume after SIGKILL, signals, and bad input."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+
+from configs import smoke
+from launch import checkpoints
+from launch.metrics import EVAL_COLUMNS, TRAIN_COLUMNS
+from launch.train import ConfigError, train
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _config(tmp_path, agent="sspg", **overrides):
+    config = smoke.get_config(agent)
+    config.workdir = str(tmp_path / "run")
+    config.progress = False
+    for key, value in overrides.items():
+        target = config
+        *parents, leaf = key.split(".")
+        for p in parents:
+            target = target[p]
+        target[leaf] = value
+    return config
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize(
+    "agent,env",
+    [("sspg", "dmc:cartpole-swingup"), ("sac", "dmc:cartpole-swingup"), ("sspg", "gym:Hopper-v5"), ("sac", "gym:Hopper-v5")],
+)
+def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
+    summary = train(_config(tmp_path, agent, env=env, num_steps=300))
+    workdir = summary["workdir"]
+    assert summary["steps"] == 300
+    with open(os.path.join(workdir, "config.json")) as f:
+        saved = json.load(f)
+    assert saved["env"] == env and saved["agent"]["name"] == agent and saved["agent"]["alpha"] is not None
+    train_rows = _rows(os.path.join(workdir, "metrics", "train.csv"))
+    eval_rows = _rows(os.path.join(workdir, "metrics", "eval.csv"))
+    assert tuple(train_rows[0]) == TRAIN_COLUMNS and tuple(eval_rows[0]) == EVAL_COLUMNS
+    assert int(train_rows[-1]["step"]) == 300
+    assert [int(r["step"]) for r in eval_rows] == [200, 300]
+    assert float(train_rows[-1]["critic_loss"]) >= 0
+    assert os.listdir(os.path.join(workdir, "metrics", "tensorboard"))
+    latest = os.path.join(workdir, "checkpoints", "latest")
+    assert os.path.basename(os.path.realpath(latest)) == "ckpt-300.pt"
+    state = torch.load(latest, weights_only=True)
+    assert {"agent", "config", "rng", "env_rng", "eval_env_rng"} <= set(state)
+
+
+def _weights(workdir):
+    state = torch.load(os.path.join(workdir, "checkpoints", "latest"), weights_only=True)
+    return state["agent"]["learner"]
+
+
+def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
+    steps = 1200
+    straight = train(_config(tmp_path / "a", num_steps=steps))
+
+    workdir = str(tmp_path / "b" / "run")
+    cmd = [
+        sys.executable,
+        os.path.join(ROOT, "launch", "run.py"),
+        f"--config={os.path.join(ROOT, 'configs', 'smoke.py')}",
+        f"--config.num_steps={steps}",
+        f"--config.workdir={workdir}",
+        "--config.progress=False",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt_dir = os.path.join(workdir, "checkpoints")
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        found = checkpoints.list_checkpoints(ckpt_dir)
+        if found and int(os.path.basename(found[-1])[5:-3]) >= steps // 2:
+            proc.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.01)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    killed_at = int(os.path.basename(checkpoints.list_checkpoints(ckpt_dir)[-1])[5:-3])
+    assert killed_at < steps
+
+    resumed = train(_config(tmp_path / "b", num_steps=steps))
+    assert resumed["steps"] == steps
+    eval_a = _rows(os.path.join(straight["workdir"], "metrics", "eval.csv"))
+    eval_b = _rows(os.path.join(resumed["workdir"], "metrics", "eval.csv"))
+    assert [(r["step"], r["eval_return_mean"]) for r in eval_a] == [(r["step"], r["eval_return_mean"]) for r in eval_b]
+    a, b = _weights(straight["workdir"]), _weights(resumed["workdir"])
+    for net in ("policy", "critic", "target_critic"):
+        for key in a[net]:
+            assert torch.equal(a[net][key], b[net][key]), f"{net}.{key} differs after resume"
+
+
+def test_sigterm_writes_a_final_checkpoint_and_exits_cleanly(tmp_path):
+    workdir = str(tmp_path / "run")
+    cmd = [
+        sys.executable,
+        os.path.join(ROOT, "launch", "run.py"),
+        f"--config={os.path.join(ROOT, 'configs', 'smoke.py')}",
+        "--config.num_steps=100000",
+        f"--config.workdir={workdir}",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not checkpoints.list_checkpoints(os.path.join(workdir, "checkpoints")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, out
+    assert "Stopped by SIGTERM" in out
+    final = os.path.realpath(os.path.join(workdir, "checkpoints", "latest"))
+    state = torch.load(final, weights_only=True)
+    assert state["loop"]["total_steps"] == int(os.path.basename(final)[5:-3]) > 200
+
+
+BAD_CONFIGS = [
+    ({"num_steps": 0}, "num_steps"),
+    ({"num_steps": -5}, "num_steps"),
+    ({"agent.batch_size": 20_000}, "replay capacity"),
+    ({"agent.name": "ppo"}, "Unknown agent.name"),
+    ({"env": "dmc:walker-wlak"}, "dmc:walker-walk"),
+    ({"env": "walker-walk"}, "family prefix"),
+    ({"agent.name": "sac", "agent.num_action_samples": 4}, "SSPG setting"),
+]
+
+
+@pytest.mark.parametrize("overrides,fragment", BAD_CONFIGS)
+def test_bad_configs_fail_before_training(tmp_path, overrides, fragment):
+    with pytest.raises(ConfigError, match=fragment):
+        train(_config(tmp_path, **overrides))
+    assert not os.path.exists(tmp_path / "run" / "checkpoints")
+
+
+def test_workdir_of_another_run_is_refused(tmp_path):
+    train(_config(tmp_path, num_steps=100))
+    with pytest.raises(ConfigError, match="another run's config"):
+        train(_config(tmp_path, num_steps=100, seed=7))
+
+
+def test_rerun_with_more_steps_resumes(tmp_path):
+    train(_config(tmp_path, num_steps=200))
+    summary = train(_config(tmp_path, num_steps=400))
+    assert summary["steps"] == 400
+    steps = [int(r["step"]) for r in _rows(os.path.join(summary["workdir"], "metrics", "eval.csv"))]
+    assert steps == [200, 400]
+
+
+def test_corrupt_checkpoint_names_the_file_and_the_previous_one(tmp_path):
+    summary = train(_config(tmp_path, num_steps=400))
+    latest = os.path.realpath(os.path.join(summary["workdir"], "checkpoints", "latest"))
+    with open(latest, "r+b") as f:
+        f.truncate(100)
+    with pytest.raises(checkpoints.CheckpointError) as info:
+        train(_config(tmp_path, num_steps=600))
+    message = str(info.value)
+    assert latest in message and "corrupt" in message and "ckpt-200.pt" in message
+    os.remove(latest)  # As the message says: then the previous checkpoint is used.
+    assert train(_config(tmp_path, num_steps=600))["steps"] == 600
+
+
+def test_checkpoint_of_another_architecture_is_refused(tmp_path):
+    summary = train(_config(tmp_path, num_steps=200))
+    with open(os.path.join(summary["workdir"], "config.json")) as f:
+        saved = json.load(f)
+    saved["agent"]["hidden"] = [64, 64]
+    with open(os.path.join(summary["workdir"], "config.json"), "w") as f:
+        json.dump(saved, f)
+    with pytest.raises(checkpoints.CheckpointError, match=r"agent\.hidden: \[32, 32\] there, \[64, 64\] now"):
+        train(_config(tmp_path, num_steps=400, **{"agent.hidden": (64, 64)}))
+
+
+def _run_cli(*overrides):
+    cmd = [sys.executable, os.path.join(ROOT, "launch", "run.py"), f"--config={os.path.join(ROOT, 'configs', 'smoke.py')}"]
+    return subprocess.run(cmd + list(overrides), capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    "override,fragment",
+    [
+        ("--config.agent.alhpa=0.1", "alpha"),
+        ("--config.num_stepz=10", "num_stepz"),
+        ("--config.num_steps=abc", "num_steps"),
+        ("--config.num_steps=0", "num_steps must be a positive integer"),
+    ],
+)
+def test_cli_bad_input_is_one_line_and_nonzero(override, fragment):
+    done = _run_cli(override, "--config.workdir=/nonexistent-never-created")
+    assert done.returncode != 0
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert lines[-1].startswith("error:") and fragment in lines[-1]
+    assert "Traceback" not in done.stderr
