@@ -42,17 +42,22 @@ def _works(backend: str) -> bool:
     return done.returncode == 0
 
 
-def probe_backend() -> str:
+def probe_backend(chosen: str | None = None) -> str:
     """Returns the backend to render with, setting `MUJOCO_GL`; checks it really works.
+
+    Args:
+      chosen: the user's `MUJOCO_GL`, read before anything set a default; None to try
+        `egl`, then `osmesa`.
 
     Raises:
       RuntimeError: no backend works, with the packages to install.
     """
-    chosen = os.environ.get("MUJOCO_GL")
     candidates = (chosen,) if chosen else BACKENDS
     for backend in candidates:
         if _works(backend):
             os.environ["MUJOCO_GL"] = backend
+            # PyOpenGL must agree with MuJoCo, whatever an earlier import set.
+            os.environ["PYOPENGL_PLATFORM"] = backend
             return backend
     if chosen:
         raise RuntimeError(f"MUJOCO_GL={chosen} cannot create an off-screen OpenGL context here. {INSTALL_HINT}")

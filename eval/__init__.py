@@ -1,0 +1,1 @@
+"""Evaluation tools: videos of a policy and learning-curve plots."""

@@ -1,0 +1,136 @@
+"""Learning curves and a results table from runs' `metrics/eval.csv`.
+
+    python eval/plot.py runs/* [--out curves.png] [--table results.md]
+
+Each RUN_DIR is a run's workdir or a folder holding workdirs (searched for
+`config.json`). Runs are grouped by env and agent from their saved configs; each
+curve is the mean over seeds with a band of one standard deviation, over the
+evaluation steps all seeds share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+from collections import defaultdict
+
+import numpy as np
+
+
+class RunError(ValueError):
+    """A folder that holds no run."""
+
+
+def find_runs(paths: list[str]) -> list[str]:
+    """Workdirs (folders with `config.json` and `metrics/eval.csv`) under `paths`."""
+    runs = []
+    for path in paths:
+        if not os.path.isdir(path):
+            raise RunError(f"{path} is not a folder: expected a run's workdir or a folder of workdirs.")
+        found = [
+            root
+            for root, _, files in os.walk(path)
+            if "config.json" in files and os.path.exists(os.path.join(root, "metrics", "eval.csv"))
+        ]
+        if not found:
+            raise RunError(f"{path} holds no run: expected config.json and metrics/eval.csv in it or below it.")
+        runs += sorted(found)
+    return runs
+
+
+def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
+    """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files."""
+    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for run in runs:
+        with open(os.path.join(run, "config.json")) as f:
+            config = json.load(f)
+        with open(os.path.join(run, "metrics", "eval.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
+        if not rows:
+            continue
+        steps = np.array([int(float(r["step"])) for r in rows])
+        returns = np.array([float(r["eval_return_mean"]) for r in rows])
+        groups[(config["env"], config["agent"]["name"])].append({"seed": config["seed"], "steps": steps, "returns": returns})
+    return dict(groups)
+
+
+def aggregate(seeds: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steps all seeds share, and the mean and std over seeds at each."""
+    common = sorted(set.intersection(*(set(s["steps"].tolist()) for s in seeds)))
+    values = np.array([[s["returns"][list(s["steps"]).index(t)] for t in common] for s in seeds])
+    return np.array(common), values.mean(0), values.std(0)
+
+
+def summary_table(groups) -> str:
+    lines = [
+        "| env | agent | seeds | steps | final return (mean ± std) | best mean return |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (env, agent), seeds in sorted(groups.items()):
+        steps, mean, std = aggregate(seeds)
+        if len(steps) == 0:
+            continue
+        lines.append(
+            f"| {env} | {agent} | {len(seeds)} | {steps[-1]} | {mean[-1]:.1f} ± {std[-1]:.1f} | {mean.max():.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot(groups, out: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({env for env, _ in groups})
+    fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.6), squeeze=False)
+    for ax, env in zip(axes[0], envs):
+        for (e, agent), seeds in sorted(groups.items()):
+            if e != env:
+                continue
+            steps, mean, std = aggregate(seeds)
+            ax.plot(steps, mean, label=f"{agent.upper()} ({len(seeds)} seeds)")
+            ax.fill_between(steps, mean - std, mean + std, alpha=0.25)
+        ax.set_title(env)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("evaluation return")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", metavar="RUN_DIR")
+    parser.add_argument("--out", default="curves.png", help="the PNG to write")
+    parser.add_argument("--table", help="the markdown table to write (default: next to --out, .md)")
+    args = parser.parse_args(argv)
+    table_path = args.table or os.path.splitext(args.out)[0] + ".md"
+    try:
+        groups = load_groups(find_runs(args.runs))
+        if not groups:
+            raise RunError(f"No evaluation rows in {', '.join(args.runs)}: have the runs reached their first eval_every?")
+        for path in (args.out, table_path):
+            folder = os.path.dirname(os.path.abspath(path))
+            os.makedirs(folder, exist_ok=True)
+            if not os.access(folder, os.W_OK):
+                raise RunError(f"Cannot write {path}: permission denied.")
+    except (RunError, OSError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    plot(groups, args.out)
+    table = summary_table(groups)
+    with open(table_path, "w") as f:
+        f.write(f"<!-- Generated by: python eval/plot.py {' '.join(args.runs)} --out {args.out} -->\n\n{table}")
+    print(table, end="")
+    print(f"Wrote {args.out} and {table_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,79 @@
+"""Off-screen rollouts of a policy written as H.264 MP4 at the task's real frame rate."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from agents.core import Actor
+
+
+def check_writable(path: str) -> None:
+    """Fails now, before any rollout, if `path` cannot be written.
+
+    Raises:
+      OSError: with the path and the reason.
+    """
+    directory = os.path.dirname(os.path.abspath(path))
+    try:
+        os.makedirs(directory, exist_ok=True)
+    except OSError as error:
+        raise OSError(f"Cannot create the folder for {path}: {error.strerror}.") from None
+    if not os.access(directory, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        raise OSError(f"Cannot write {path}: permission denied.")
+    if os.path.isdir(path):
+        raise OSError(f"Cannot write {path}: it is a folder; give a file name ending in .mp4.")
+
+
+def record(
+    env,
+    actor: Actor,
+    path: str,
+    *,
+    episodes: int = 1,
+    height: int = 480,
+    width: int = 640,
+    camera=None,
+    max_steps: int | None = None,
+) -> list[float]:
+    """Runs `episodes` episodes with `actor`, renders every control step, writes one MP4.
+
+    Args:
+      env: a `TaskEnvironment` (it has `render` and `frame_rate`).
+      actor: chooses the actions (pass a deterministic one for evaluation).
+      path: the .mp4 to write.
+      episodes: episodes to run, one after the other in the same video.
+      height, width: frame size in pixels (even numbers, as H.264 needs).
+      camera: camera id or name; None for the task's tracking camera.
+      max_steps: cut each episode after this many steps.
+
+    Returns:
+      Each episode's return.
+    """
+    import imageio.v2 as imageio
+
+    if height % 2 or width % 2:
+        raise ValueError(f"Video size must be even for H.264, got {width}x{height}.")
+    check_writable(path)
+    returns = []
+    writer = imageio.get_writer(
+        path, fps=env.frame_rate, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=2
+    )
+    try:
+        for _ in range(episodes):
+            timestep = env.reset()
+            actor.observe_first(timestep)
+            writer.append_data(env.render(height, width, camera))
+            total, steps = 0.0, 0
+            while not timestep.last() and (max_steps is None or steps < max_steps):
+                action = actor.select_action(timestep.observation)
+                timestep = env.step(action)
+                actor.observe(action, timestep)
+                writer.append_data(np.asarray(env.render(height, width, camera)))
+                total += float(timestep.reward)
+                steps += 1
+            returns.append(total)
+    finally:
+        writer.close()
+    return returns

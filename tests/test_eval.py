@@ -1,0 +1,117 @@
+"""Videos of a smoke checkpoint with both GL backends, and plots of fake runs."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from configs import smoke
+from launch.train import train
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def smoke_runs(tmp_path_factory):
+    """A tiny trained checkpoint on a dm_control and a Gymnasium task."""
+    runs = {}
+    for env in ("dmc:cartpole-swingup", "gym:Hopper-v5"):
+        config = smoke.get_config()
+        config.env = env
+        config.num_steps = 200
+        config.progress = False
+        config.workdir = str(tmp_path_factory.mktemp("run") / env.replace(":", "_"))
+        runs[env] = train(config)["workdir"]
+    return runs
+
+
+def _render(*args, gl):
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    env["MUJOCO_GL"] = gl
+    cmd = [sys.executable, os.path.join(ROOT, "eval", "render.py"), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+
+
+@pytest.mark.parametrize("gl", ["egl", "osmesa"])
+@pytest.mark.parametrize("env", ["dmc:cartpole-swingup", "gym:Hopper-v5"])
+def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
+    import imageio.v3 as iio
+
+    out = tmp_path / "video.mp4"
+    done = _render("--ckpt", smoke_runs[env], "--max-steps", "29", "--width", "160", "--height", "120", "--out", str(out), gl=gl)
+    assert done.returncode == 0, done.stderr
+    assert f"MUJOCO_GL={gl}" in done.stdout and "episode 0: return" in done.stdout and str(out) in done.stdout
+    frames = iio.imread(out)
+    assert frames.shape == (30, 120, 160, 3)  # The first frame and one per control step.
+    assert frames.std() > 5  # Not blank.
+    assert np.abs(np.diff(frames.astype(np.float32), axis=0)).mean() > 0  # Not all identical.
+    fps = iio.immeta(out)["fps"]
+    assert fps == pytest.approx(100.0 if env.startswith("dmc") else 125.0)
+
+
+def test_render_defaults_to_the_run_videos_folder(smoke_runs):
+    done = _render("--ckpt", smoke_runs["dmc:cartpole-swingup"], "--max-steps", "3", "--width", "64", "--height", "48", gl="egl")
+    assert done.returncode == 0, done.stderr
+    assert os.path.exists(os.path.join(smoke_runs["dmc:cartpole-swingup"], "videos", "ckpt-200-seed0.mp4"))
+
+
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (["--ckpt", "/no/such/run"], "does not exist"),
+        (["--ckpt", ROOT], "holds no run"),
+    ],
+)
+def test_render_bad_checkpoint_paths(args, fragment):
+    done = _render(*args, gl="egl")
+    assert done.returncode == 2 and fragment in done.stderr and "Traceback" not in done.stderr
+
+
+def test_render_corrupt_checkpoint_and_unwritable_output(smoke_runs, tmp_path):
+    bad = tmp_path / "ckpt-5.pt"
+    bad.write_bytes(b"not a checkpoint")
+    done = _render("--ckpt", str(bad), gl="egl")
+    assert done.returncode == 2 and str(bad) in done.stderr and "corrupt" in done.stderr
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    done = _render("--ckpt", smoke_runs["gym:Hopper-v5"], "--out", str(blocker / "v.mp4"), gl="egl")
+    assert done.returncode == 2 and "Cannot create the folder" in done.stderr and "Rendering with" not in done.stdout
+
+
+def _fake_run(root, env, agent, seed, returns):
+    run = root / f"{agent}-{env.replace(':', '_')}-seed{seed}"
+    (run / "metrics").mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"env": env, "seed": seed, "agent": {"name": agent}}))
+    with open(run / "metrics" / "eval.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["step", "eval_return_mean", "eval_return_std", "eval_episodes", "wall_time"])
+        for i, r in enumerate(returns):
+            writer.writerow([1000 * (i + 1), r, 0, 5, i])
+    return run
+
+
+def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys):
+    from eval import plot
+
+    _fake_run(tmp_path, "dmc:walker-walk", "sspg", 0, [10, 50, 90])
+    _fake_run(tmp_path, "dmc:walker-walk", "sspg", 1, [20, 70, 70])
+    _fake_run(tmp_path, "dmc:walker-walk", "sac", 0, [5, 6, 7])
+    _fake_run(tmp_path, "gym:Hopper-v5", "sac", 0, [1, 2, 3])
+    out = tmp_path / "out" / "curves.png"
+    assert plot.main([str(tmp_path), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = (tmp_path / "out" / "curves.md").read_text()
+    assert "| dmc:walker-walk | sspg | 2 | 3000 | 80.0 ± 10.0 | 80.0 |" in table
+    assert "| dmc:walker-walk | sac | 1 | 3000 | 7.0 ± 0.0 | 7.0 |" in table
+    assert "| gym:Hopper-v5 | sac | 1 | 3000 | 3.0 ± 0.0 | 3.0 |" in table
+
+
+def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
+    from eval import plot
+
+    assert plot.main([str(tmp_path)]) == 2
+    assert "holds no run" in capsys.readouterr().err
