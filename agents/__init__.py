@@ -1,7 +1,7 @@
 """SSPG and SAC agents from actor, learner and adder components.
 
-    agent = agents.make_agent({"name": "sspg"}, env, seed=0)
-    agents.EnvironmentLoop(env, agent).run(num_steps=100_000)
+agent = agents.make_agent({"name": "sspg"}, env, seed=0)
+agents.EnvironmentLoop(env, agent).run(num_steps=100_000)
 """
 
 from agents.builder import AGENTS, default_config, make_agent, make_config

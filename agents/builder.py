@@ -10,7 +10,6 @@ import dataclasses
 from typing import Any
 
 import dm_env
-import torch
 
 from agents.actors import FeedForwardActor
 from agents.adders import NStepTransitionAdder
@@ -40,7 +39,9 @@ def make_config(values: dict[str, Any]):
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - known)
     if unknown:
-        raise ValueError(f"Agent {cls.name!r} has no field(s) {', '.join(unknown)}; its fields are {', '.join(sorted(known))}.")
+        raise ValueError(
+            f"Agent {cls.name!r} has no field(s) {', '.join(unknown)}; its fields are {', '.join(sorted(known))}."
+        )
     values = dict(values)
     if "hidden" in values:
         values["hidden"] = tuple(values["hidden"])

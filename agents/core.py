@@ -29,7 +29,7 @@ class Actor(abc.ABC):
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         """Sees the action taken and the timestep it led to."""
 
-    def update(self) -> None:
+    def update(self) -> None:  # noqa: B027 - optional hook, a no-op by default.
         """Pulls fresh weights (a no-op where actor and learner share the networks)."""
 
 

@@ -100,7 +100,8 @@ def main() -> None:
         cfg = {"name": "sspg", "num_action_samples": n_samples}
         contenders[f"sspg-N{n_samples}"] = lambda n, cfg=cfg: _ours(n, cfg, args.warmup, args.steps, args.device)
     contenders["sac"] = lambda n: _ours(n, {"name": "sac"}, args.warmup, args.steps, args.device)
-    print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, {args.steps} timed steps, {args.rounds} rounds")
+    print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
+    print(f"{args.steps} timed steps, {args.rounds} rounds")
     print(f"{'task':<20}{'contender':<12}{'steps/s':>10}{'x SB3 SAC':>11}")
     for name in args.tasks:
         rates: dict[str, list[float]] = {k: [] for k in contenders}

@@ -17,7 +17,9 @@ from agents.sspg import SSPGConfig
 
 # Fields whose default depends on the agent: None means "the agent's default".
 AGENT_DEPENDENT = ("alpha", "tune_alpha", "target_entropy")
-SSPG_ONLY = tuple(sorted({f.name for f in dataclasses.fields(SSPGConfig)} - {f.name for f in dataclasses.fields(SACConfig)}))
+SSPG_ONLY = tuple(
+    sorted({f.name for f in dataclasses.fields(SSPGConfig)} - {f.name for f in dataclasses.fields(SACConfig)})
+)
 
 
 def agent_config(name: str = "sspg") -> config_dict.ConfigDict:

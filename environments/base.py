@@ -15,7 +15,6 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-
 _MID, _LAST = dm_env.StepType.MID, dm_env.StepType.LAST
 _ZERO, _ONE = np.float32(0.0), np.float32(1.0)
 

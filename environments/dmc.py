@@ -9,7 +9,7 @@ as length-1.
 from __future__ import annotations
 
 import functools
-from typing import Callable
+from collections.abc import Callable
 
 import dm_env
 import numpy as np
@@ -26,9 +26,7 @@ def all_tasks() -> dict[tuple[str, str], Callable]:
     """`(domain, task) -> factory` for the suite's tasks and the project's own."""
     from dm_control import suite
 
-    table: dict[tuple[str, str], Callable] = {
-        (d, t): functools.partial(_load_suite, d, t) for d, t in suite.ALL_TASKS
-    }
+    table: dict[tuple[str, str], Callable] = {(d, t): functools.partial(_load_suite, d, t) for d, t in suite.ALL_TASKS}
     for key, factory in custom_tasks.registered().items():
         if key in table:
             raise ValueError(
@@ -114,8 +112,13 @@ class DMCEnvironment(TaskEnvironment):
 
     def rng_state(self) -> dict:
         name, keys, pos, has_gauss, cached = self._env.task.random.get_state()
-        return {"name": name, "keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos),
-                "has_gauss": int(has_gauss), "cached_gaussian": float(cached)}
+        return {
+            "name": name,
+            "keys": torch.from_numpy(keys.astype(np.int64)),
+            "pos": int(pos),
+            "has_gauss": int(has_gauss),
+            "cached_gaussian": float(cached),
+        }
 
     def set_rng_state(self, state: dict) -> None:
         keys = state["keys"].numpy().astype(np.uint32)

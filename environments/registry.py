@@ -126,4 +126,3 @@ def _unknown(name: str, candidates: list[str]) -> str:
     matches = _close_matches(name, candidates)
     hint = f" Close matches: {', '.join(matches)}." if matches else ""
     return f"Unknown task {name!r}.{hint} {_LIST_HINT}"
-

@@ -53,7 +53,9 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
             continue
         steps = np.array([int(float(r["step"])) for r in rows])
         returns = np.array([float(r["eval_return_mean"]) for r in rows])
-        groups[(config["env"], config["agent"]["name"])].append({"seed": config["seed"], "steps": steps, "returns": returns})
+        groups[(config["env"], config["agent"]["name"])].append(
+            {"seed": config["seed"], "steps": steps, "returns": returns}
+        )
     return dict(groups)
 
 
@@ -114,7 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         groups = load_groups(find_runs(args.runs))
         if not groups:
-            raise RunError(f"No evaluation rows in {', '.join(args.runs)}: have the runs reached their first eval_every?")
+            raise RunError(
+                f"No evaluation rows in {', '.join(args.runs)}: have the runs reached their first eval_every?"
+            )
         for path in (args.out, table_path):
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)

@@ -65,7 +65,9 @@ def resolve(path: str) -> str:
     if os.path.isdir(path):
         directory = path if os.path.basename(os.path.normpath(path)) == "checkpoints" else checkpoint_dir(path)
         if not os.path.isdir(directory):
-            raise CheckpointError(f"{path} holds no run: expected a checkpoint file, a checkpoints/ folder or a workdir.")
+            raise CheckpointError(
+                f"{path} holds no run: expected a checkpoint file, a checkpoints/ folder or a workdir."
+            )
         latest = os.path.join(directory, LATEST)
         if os.path.exists(latest):
             return os.path.realpath(latest)

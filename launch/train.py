@@ -145,9 +145,7 @@ def setup(config) -> Run:
     if cfg["threads"] > 0:
         torch.set_num_threads(cfg["threads"])
     torch.manual_seed(cfg["seed"])
-    agent = agents.make_agent(
-        cfg["agent"], env, seed=cfg["seed"], start_steps=cfg["start_steps"], device=cfg["device"]
-    )
+    agent = agents.make_agent(cfg["agent"], env, seed=cfg["seed"], start_steps=cfg["start_steps"], device=cfg["device"])
     resume = None
     ckpt_dir = checkpoints.checkpoint_dir(workdir)
     if checkpoints.list_checkpoints(ckpt_dir) or os.path.lexists(os.path.join(ckpt_dir, checkpoints.LATEST)):
@@ -224,7 +222,11 @@ def train(config) -> dict[str, Any]:
         json.dump(cfg, f, indent=2, sort_keys=True)
 
     stop: dict[str, str] = {}
-    schedule = {"next_eval": cfg["eval_every"], "next_checkpoint": cfg["checkpoint_every"], "next_video": cfg["video_every"]}
+    schedule = {
+        "next_eval": cfg["eval_every"],
+        "next_checkpoint": cfg["checkpoint_every"],
+        "next_video": cfg["video_every"],
+    }
     loop = agents.EnvironmentLoop(run.env, run.agent, should_stop=lambda: bool(stop))
     resume_step = None
     if run.resume is not None:
@@ -307,7 +309,9 @@ def _next_multiple(step: int, every: int) -> int:
 
 def _save(run: Run, loop, schedule) -> str:
     directory = checkpoints.checkpoint_dir(run.workdir)
-    return checkpoints.save(directory, loop.total_steps, _state(run, loop, schedule), keep=run.config["keep_checkpoints"])
+    return checkpoints.save(
+        directory, loop.total_steps, _state(run, loop, schedule), keep=run.config["keep_checkpoints"]
+    )
 
 
 def _record_video(run: Run, step: int) -> None:

@@ -42,7 +42,9 @@ def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
     import imageio.v3 as iio
 
     out = tmp_path / "video.mp4"
-    done = _render("--ckpt", smoke_runs[env], "--max-steps", "29", "--width", "160", "--height", "120", "--out", str(out), gl=gl)
+    done = _render(
+        "--ckpt", smoke_runs[env], "--max-steps", "29", "--width", "160", "--height", "120", "--out", str(out), gl=gl
+    )
     assert done.returncode == 0, done.stderr
     assert f"MUJOCO_GL={gl}" in done.stdout and "episode 0: return" in done.stdout and str(out) in done.stdout
     frames = iio.imread(out)
@@ -54,7 +56,9 @@ def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
 
 
 def test_render_defaults_to_the_run_videos_folder(smoke_runs):
-    done = _render("--ckpt", smoke_runs["dmc:cartpole-swingup"], "--max-steps", "3", "--width", "64", "--height", "48", gl="egl")
+    done = _render(
+        "--ckpt", smoke_runs["dmc:cartpole-swingup"], "--max-steps", "3", "--width", "64", "--height", "48", gl="egl"
+    )
     assert done.returncode == 0, done.stderr
     assert os.path.exists(os.path.join(smoke_runs["dmc:cartpole-swingup"], "videos", "ckpt-200-seed0.mp4"))
 

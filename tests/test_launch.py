@@ -39,7 +39,12 @@ def _rows(path):
 
 @pytest.mark.parametrize(
     "agent,env",
-    [("sspg", "dmc:cartpole-swingup"), ("sac", "dmc:cartpole-swingup"), ("sspg", "gym:Hopper-v5"), ("sac", "gym:Hopper-v5")],
+    [
+        ("sspg", "dmc:cartpole-swingup"),
+        ("sac", "dmc:cartpole-swingup"),
+        ("sspg", "gym:Hopper-v5"),
+        ("sac", "gym:Hopper-v5"),
+    ],
 )
 def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
     summary = train(_config(tmp_path, agent, env=env, num_steps=300))
@@ -183,7 +188,11 @@ def test_checkpoint_of_another_architecture_is_refused(tmp_path):
 
 
 def _run_cli(*overrides):
-    cmd = [sys.executable, os.path.join(ROOT, "launch", "run.py"), f"--config={os.path.join(ROOT, 'configs', 'smoke.py')}"]
+    cmd = [
+        sys.executable,
+        os.path.join(ROOT, "launch", "run.py"),
+        f"--config={os.path.join(ROOT, 'configs', 'smoke.py')}",
+    ]
     return subprocess.run(cmd + list(overrides), capture_output=True, text=True, timeout=120)
 
 

@@ -161,7 +161,13 @@ def _learner(cls, **kwargs):
 def _batch(terminal_all=False):
     g = torch.Generator().manual_seed(1)
     discount = torch.zeros(8) if terminal_all else torch.tensor([0.0, 1, 1, 1, 0, 1, 1, 1])
-    return Batch(torch.randn(8, 4, generator=g), torch.rand(8, 2, generator=g) * 2 - 1, torch.randn(8, generator=g), discount, torch.randn(8, 4, generator=g))
+    return Batch(
+        torch.randn(8, 4, generator=g),
+        torch.rand(8, 2, generator=g) * 2 - 1,
+        torch.randn(8, generator=g),
+        discount,
+        torch.randn(8, 4, generator=g),
+    )
 
 
 def test_sspg_actor_uses_the_entropy_of_the_next_state():

@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import importlib
 import pkgutil
-from typing import Callable
+from collections.abc import Callable
 
 
 @functools.cache
