@@ -10,6 +10,7 @@ import environments
 CONTRACT_CASES = [
     ("dmc:walker-walk", 30),
     ("dmc:cheetah-run_backward", 30),
+    ("dmc:point_reach-easy", 30),
     ("gym:Walker2d-v5", 30),
     ("gym:InvertedPendulum-v5", 30),
 ]
@@ -161,12 +162,34 @@ def test_action_repeat_sums_rewards_and_shortens_episodes():
     assert double.frame_rate == pytest.approx(single.frame_rate / 2)
 
 
-def test_custom_task_is_listed_and_steps():
-    assert "dmc:cheetah-run_backward" in environments.list_names()
+@pytest.mark.parametrize("name", ["dmc:cheetah-run_backward", "dmc:point_reach-easy"])
+def test_custom_tasks_are_listed_step_and_render(name):
+    assert name in environments.list_names()
+    env = environments.make(name, seed=0)
+    env.reset()
+    ts = env.step(np.zeros(env.action_spec().shape, np.float32))
+    assert 0.0 <= ts.reward <= 1.0
+    assert env.render(height=48, width=64).std() > 0
+
+
+def test_cheetah_backward_rewards_running_backwards():
     env = environments.make("dmc:cheetah-run_backward", seed=0)
     env.reset()
-    ts = env.step(np.zeros(6, np.float32))
-    assert 0.0 <= ts.reward <= 1.0
+    with env.physics.reset_context():
+        env.physics.named.data.qvel["rootx"] = -10.0  # Moving backwards at the target speed.
+    assert env.dm_control_env.task.get_reward(env.physics) > 0.9
+    with env.physics.reset_context():
+        env.physics.named.data.qvel["rootx"] = 10.0
+    assert env.dm_control_env.task.get_reward(env.physics) < 0.1
+
+
+def test_point_reach_rewards_being_at_the_target():
+    env = environments.make("dmc:point_reach-easy", seed=0)
+    env.reset()
+    physics, task = env.physics, env.dm_control_env.task
+    with physics.reset_context():
+        physics.named.data.qpos[["x", "y"]] = physics.named.model.geom_pos["target", :2]
+    assert task.get_reward(physics) == 1.0
 
 
 def test_list_names_covers_both_families():

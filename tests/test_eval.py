@@ -119,3 +119,19 @@ def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
 
     assert plot.main([str(tmp_path)]) == 2
     assert "holds no run" in capsys.readouterr().err
+
+
+def test_training_saves_evaluation_videos_every_n_steps(tmp_path):
+    import imageio.v3 as iio
+
+    config = smoke.get_config()
+    config.num_steps = 200
+    config.video_every = 100
+    config.video_size = (48, 64)
+    config.progress = False
+    config.workdir = str(tmp_path / "run")
+    workdir = train(config)["workdir"]
+    videos = sorted(os.listdir(os.path.join(workdir, "videos")))
+    assert videos == ["step-100.mp4", "step-200.mp4"]
+    frames = iio.imread(os.path.join(workdir, "videos", "step-100.mp4"))
+    assert frames.shape == (51, 48, 64, 3)  # One 50-step evaluation episode.
