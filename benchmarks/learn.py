@@ -57,7 +57,8 @@ def run_seed(args, seed: int) -> None:
             "wall_time": time.time() - start,
         }
         log.write(row)
-        print(f"{args.env} {args.agent} seed {seed}: step {row['step']} eval {returns.mean():.1f} ± {returns.std():.1f}", flush=True)
+        where = f"{args.env} {args.agent} seed {seed}: step {row['step']}"
+        print(f"{where} eval {returns.mean():.1f} ± {returns.std():.1f}", flush=True)
     log.close()
 
 
