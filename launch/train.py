@@ -227,17 +227,6 @@ def train(config) -> dict[str, Any]:
         "next_checkpoint": cfg["checkpoint_every"],
         "next_video": cfg["video_every"],
     }
-    loop = agents.EnvironmentLoop(run.env, run.agent, should_stop=lambda: bool(stop))
-    resume_step = None
-    if run.resume is not None:
-        schedule.update(_restore(run, loop, run.resume))
-        resume_step = loop.total_steps
-        schedule["next_video"] = _next_multiple(resume_step, cfg["video_every"])
-    logger = Logger(run.workdir, resume_step)
-    progress = _Progress(cfg, initial=loop.total_steps)
-    if resume_step is not None:
-        progress.write(f"Resumed {run.workdir} from {run.resume['path']} at step {resume_step}.")
-    start = time.time()
     last_eval: dict[str, Any] = {}
 
     def evaluate(step: int) -> None:
@@ -262,7 +251,16 @@ def train(config) -> dict[str, Any]:
             _record_video(run, step)
             schedule["next_video"] = _next_multiple(step, cfg["video_every"])
 
-    loop._on_step = on_step
+    loop = agents.EnvironmentLoop(run.env, run.agent, on_step=on_step, should_stop=lambda: bool(stop))
+    resume_step = None
+    if run.resume is not None:
+        schedule.update(_restore(run, loop, run.resume))
+        resume_step = loop.total_steps
+    logger = Logger(run.workdir, resume_step)
+    progress = _Progress(cfg, initial=loop.total_steps)
+    if resume_step is not None:
+        progress.write(f"Resumed {run.workdir} from {run.resume['path']} at step {resume_step}.")
+    start = time.time()
     with _stop_on_signals(stop):
         while loop.total_steps < cfg["num_steps"] and not stop:
             result = loop.run_episode(max_steps=cfg["num_steps"] - loop.total_steps)
