@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import abc
 import copy
+import dataclasses
 from typing import Any
 
 import torch
@@ -15,6 +16,37 @@ import torch
 from agents.core import Learner
 from agents.networks import TanhGaussianPolicy, TwinCritic
 from agents.replay import Batch, ReplayBuffer
+
+
+@dataclasses.dataclass
+class ActorCriticConfig:
+    """The hyperparameters SSPG and SAC share; defaults follow the authors' code.
+
+    Attributes:
+      hidden: hidden layer sizes of the policy and of each critic.
+      n_step: transitions span this many steps (the adder's n-step return).
+      replay_size: replay capacity in observation slots.
+      min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
+      updates_per_step: learner steps per environment step (fractions accumulate).
+      alpha: the temperature (the initial one when tuned).
+      tune_alpha: learn alpha toward `target_entropy` (None: -|A|).
+    """
+
+    name: str = ""
+    hidden: tuple[int, ...] = (256, 256)
+    actor_lr: float = 3e-4
+    critic_lr: float = 3e-4
+    alpha_lr: float = 3e-4
+    batch_size: int = 256
+    gamma: float = 0.99
+    tau: float = 0.005
+    alpha: float = 0.2
+    tune_alpha: bool = False
+    target_entropy: float | None = None
+    n_step: int = 1
+    replay_size: int = 1_000_000
+    min_replay: int = 256
+    updates_per_step: float = 1.0
 
 
 class ActorCriticLearner(Learner, abc.ABC):

@@ -11,29 +11,17 @@ import dataclasses
 
 import torch
 
-from agents.learning import ActorCriticLearner
+from agents.learning import ActorCriticConfig, ActorCriticLearner
 from agents.replay import Batch
 
 
 @dataclasses.dataclass
-class SACConfig:
-    """SAC's hyperparameters (the same sizes and rates as SSPG's defaults)."""
+class SACConfig(ActorCriticConfig):
+    """SAC's hyperparameters: the shared ones, with alpha learned from 1.0 toward -|A|."""
 
     name: str = "sac"
-    hidden: tuple[int, ...] = (256, 256)
-    actor_lr: float = 3e-4
-    critic_lr: float = 3e-4
-    alpha_lr: float = 3e-4
-    batch_size: int = 256
-    gamma: float = 0.99
-    tau: float = 0.005
-    alpha: float = 1.0  # The initial temperature; tuned from there.
+    alpha: float = 1.0
     tune_alpha: bool = True
-    target_entropy: float | None = None
-    n_step: int = 1
-    replay_size: int = 1_000_000
-    min_replay: int = 256
-    updates_per_step: float = 1.0
 
 
 def critic_target(reward, discount, next_q, next_log_prob, *, alpha, gamma) -> torch.Tensor:

@@ -9,7 +9,7 @@ import dataclasses
 
 import torch
 
-from agents.learning import ActorCriticLearner
+from agents.learning import ActorCriticConfig, ActorCriticLearner
 from agents.replay import Batch
 from agents.sspg import losses
 
@@ -18,35 +18,21 @@ ACTOR_GRADIENTS = ("reparameterized", "likelihood_ratio")
 
 
 @dataclasses.dataclass
-class SSPGConfig:
+class SSPGConfig(ActorCriticConfig):
     """SSPG's hyperparameters; defaults follow the paper, then the authors' code.
 
-    Attributes:
+    The shared ones are `ActorCriticConfig`'s. SSPG's own:
       num_action_samples: N of eq. 13-15, policy samples per state (authors' code: 1).
       entropy_in_critic_target: eq. 15 (True, authors' code) or eq. 16/17 (False).
       actor_gradient: "reparameterized" (eq. 14) or "likelihood_ratio" (authors' code).
       entropy_estimator: "gaussian", the closed form of the pre-tanh Gaussian (section
         6.1, authors' code), or "sample", `-mean_i log pi(a_i|s')` of the squashed policy.
       mask_entropy_at_termination: drop `alpha H(s')` at terminal `s'` (authors': False).
-      alpha: the temperature (fixed 0.2 as the authors; 0.1 for their Humanoid).
-      tune_alpha: learn alpha toward `target_entropy` (default `-|A|`) instead.
+
+    `alpha` is fixed at 0.2 as the authors' (0.1 for their Humanoid).
     """
 
     name: str = "sspg"
-    hidden: tuple[int, ...] = (256, 256)
-    actor_lr: float = 3e-4
-    critic_lr: float = 3e-4
-    alpha_lr: float = 3e-4
-    batch_size: int = 256
-    gamma: float = 0.99
-    tau: float = 0.005
-    alpha: float = 0.2
-    tune_alpha: bool = False
-    target_entropy: float | None = None
-    n_step: int = 1
-    replay_size: int = 1_000_000
-    min_replay: int = 256
-    updates_per_step: float = 1.0
     num_action_samples: int = 1
     entropy_in_critic_target: bool = True
     actor_gradient: str = "reparameterized"
