@@ -15,7 +15,6 @@ import sys
 import tempfile
 import time
 
-_USER_GL = os.environ.get("MUJOCO_GL")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from environments import rendering  # noqa: E402
 
@@ -25,7 +24,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=200)
     parser.add_argument("--tasks", nargs="+", default=["dmc:walker-walk", "gym:Walker2d-v5"])
     args = parser.parse_args()
-    backend = rendering.probe_backend(_USER_GL)
+    backend = rendering.probe_backend()
     import numpy as np
 
     import environments

@@ -14,6 +14,8 @@ import subprocess
 import sys
 
 BACKENDS = ("egl", "osmesa")
+USER_CHOICE = os.environ.get("MUJOCO_GL")  # Read at import, before select_backend sets a default.
+_UNSET = object()
 _LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
 INSTALL_HINT = (
     "Install a headless OpenGL: `apt-get install -y libegl1 libgl1 libosmesa6` "
@@ -42,16 +44,18 @@ def _works(backend: str) -> bool:
     return done.returncode == 0
 
 
-def probe_backend(chosen: str | None = None) -> str:
+def probe_backend(chosen=_UNSET) -> str:
     """Returns the backend to render with, setting `MUJOCO_GL`; checks it really works.
 
     Args:
-      chosen: the user's `MUJOCO_GL`, read before anything set a default; None to try
-        `egl`, then `osmesa`.
+      chosen: the backend to check; None tries `egl`, then `osmesa`. By default, the
+        user's `MUJOCO_GL` as it was before this package set one (`USER_CHOICE`).
 
     Raises:
       RuntimeError: no backend works, with the packages to install.
     """
+    if chosen is _UNSET:
+        chosen = USER_CHOICE
     candidates = (chosen,) if chosen else BACKENDS
     for backend in candidates:
         if _works(backend):

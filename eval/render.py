@@ -12,7 +12,6 @@ import argparse
 import os
 import sys
 
-_USER_GL = os.environ.get("MUJOCO_GL")  # Read before any import can set a default.
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from environments import rendering  # noqa: E402
@@ -68,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         from eval import video
 
         video.check_writable(out)
-        backend = rendering.probe_backend(_USER_GL)
+        backend = rendering.probe_backend()
     except (checkpoints.CheckpointError, OSError, RuntimeError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -23,6 +23,7 @@ import agents
 import environments
 from agents.actors import FeedForwardActor
 from configs import base as config_base
+from environments import rendering
 from launch import checkpoints
 from launch.metrics import Logger
 
@@ -136,6 +137,11 @@ def setup(config) -> Run:
     if os.path.exists(config_path):
         with open(config_path) as f:
             _check_same_run(json.load(f), cfg, workdir)
+    if cfg["video_every"]:
+        try:  # Before any environment imports MuJoCo's GL, and before any training.
+            rendering.probe_backend()
+        except RuntimeError as error:
+            raise ConfigError(f"video_every={cfg['video_every']} needs off-screen rendering: {error}") from None
     try:
         kwargs = {"action_repeat": cfg["action_repeat"], "time_limit": cfg["time_limit"]}
         env = environments.make(cfg["env"], seed=cfg["seed"], **kwargs)
@@ -248,7 +254,7 @@ def train(config) -> dict[str, Any]:
             evaluate(step)
             schedule["next_eval"] = _next_multiple(step, cfg["eval_every"])
         if cfg["video_every"] and step >= schedule["next_video"]:
-            _record_video(run, step)
+            _record_video(run, step, progress)
             schedule["next_video"] = _next_multiple(step, cfg["video_every"])
 
     loop = agents.EnvironmentLoop(run.env, run.agent, on_step=on_step, should_stop=lambda: bool(stop))
@@ -312,12 +318,15 @@ def _save(run: Run, loop, schedule) -> str:
     )
 
 
-def _record_video(run: Run, step: int) -> None:
+def _record_video(run: Run, step: int, progress: _Progress) -> None:
     from eval import video
 
     height, width = run.config["video_size"]
     path = os.path.join(run.workdir, "videos", f"step-{step}.mp4")
-    video.record(run.eval_env, run.evaluator, path, episodes=1, height=height, width=width)
+    try:
+        video.record(run.eval_env, run.evaluator, path, episodes=1, height=height, width=width)
+    except Exception as error:  # noqa: BLE001 - a lost video must not cost the run.
+        progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
 
 
 class _Progress:
