@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         policy, config, path = load_policy(args.ckpt)
         out = args.out or default_output(path, args.seed)
-        from eval import video
+        from launch import video
 
         video.check_writable(out)
         backend = rendering.probe_backend()

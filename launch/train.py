@@ -319,7 +319,7 @@ def _save(run: Run, loop, schedule) -> str:
 
 
 def _record_video(run: Run, step: int, progress: _Progress) -> None:
-    from eval import video
+    from launch import video
 
     height, width = run.config["video_size"]
     path = os.path.join(run.workdir, "videos", f"step-{step}.mp4")
