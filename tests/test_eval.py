@@ -135,3 +135,9 @@ def test_training_saves_evaluation_videos_every_n_steps(tmp_path):
     assert videos == ["step-100.mp4", "step-200.mp4"]
     frames = iio.imread(os.path.join(workdir, "videos", "step-100.mp4"))
     assert frames.shape == (51, 48, 64, 3)  # One 50-step evaluation episode.
+
+
+def test_render_names_the_packages_when_no_gl_backend_works(smoke_runs):
+    done = _render("--ckpt", smoke_runs["dmc:cartpole-swingup"], gl="no-such-backend")
+    assert done.returncode == 2
+    assert "MUJOCO_GL=no-such-backend" in done.stderr and "apt-get install" in done.stderr and "libosmesa6" in done.stderr
