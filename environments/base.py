@@ -117,8 +117,8 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
                 f"{self.name}: action has shape {action.shape}, expected {self._act_spec.shape} "
                 f"(one value in [-1, 1] per actuator)."
             )
-        # One comparison on the hot path; it is also False for NaN.
-        if not (np.abs(action) <= 1.0).all():
+        # The cheapest check for a handful of numbers; a NaN fails it too.
+        if not all(-1.0 <= x <= 1.0 for x in action.tolist()):
             if not np.isfinite(action).all():
                 raise ValueError(f"{self.name}: action contains NaN or inf: {action}.")
             # Values outside [-1, 1] (e.g. tanh round-off) are clipped, as the bounds say.

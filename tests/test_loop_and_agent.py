@@ -125,3 +125,15 @@ def test_bad_agent_configs_are_refused(config, fragment):
     env = FakeEnvironment()
     with pytest.raises(ValueError, match=fragment):
         agents.make_agent(config, env)
+
+
+def test_loop_calls_the_step_hook_and_stops_when_asked():
+    agent, _ = _agent()
+    seen = []
+    loop = EnvironmentLoop(
+        FakeEnvironment(episode_length=5), agent, on_step=seen.append, should_stop=lambda: len(seen) >= 7
+    )
+    results = loop.run(num_episodes=10)
+    assert seen == list(range(1, 8))
+    assert [r["episode_length"] for r in results] == [5, 2]
+    assert [r["complete"] for r in results] == [True, False]
