@@ -140,4 +140,5 @@ def test_training_saves_evaluation_videos_every_n_steps(tmp_path):
 def test_render_names_the_packages_when_no_gl_backend_works(smoke_runs):
     done = _render("--ckpt", smoke_runs["dmc:cartpole-swingup"], gl="no-such-backend")
     assert done.returncode == 2
-    assert "MUJOCO_GL=no-such-backend" in done.stderr and "apt-get install" in done.stderr and "libosmesa6" in done.stderr
+    for fragment in ("MUJOCO_GL=no-such-backend", "apt-get install", "libosmesa6"):
+        assert fragment in done.stderr
