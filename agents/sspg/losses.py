@@ -11,6 +11,10 @@ Switches (each one config field away, see `SSPGConfig`):
     (with `a` from rsample, so not a clean score-function estimator).
   mask_entropy_at_termination: drop `alpha * H(s')` where `s'` is terminal (the
     authors' code and eq. 7 keep it).
+
+With `n_step > 1` (not in the paper) `r` is the n-step return of the environment
+reward and `s'` the bootstrap state: the entropies of the intermediate states,
+which depend on the current policy, are not in the target.
 """
 
 from __future__ import annotations
