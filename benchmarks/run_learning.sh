@@ -17,3 +17,11 @@ for agent in sspg sac; do
 done
 wait
 python benchmarks/learn_table.py "$out" | tee "$out/table.md"
+
+# SSPG with the squashed policy's sample entropy instead of the closed-form Gaussian one.
+variant=benchmarks/results/learn_sspg_sample_entropy
+mkdir -p "$variant/logs"
+python benchmarks/learn.py --env gym:InvertedPendulum-v5 --agent sspg --steps 20000 --start-steps 1000 \
+  --eval-every 2000 --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 "entropy_estimator='sample'" \
+  --out "$variant" > "$variant/logs/sspg.log" 2>&1
+python benchmarks/learn_table.py "$variant" | tee "$variant/table.md"
