@@ -73,6 +73,17 @@ def main() -> None:
             table(learn),
             "![learning curves](benchmarks/results/learn/curves.png)\n",
         ]
+    variant = os.path.join(RESULTS, "learn_sspg_sample_entropy")
+    if os.path.isdir(variant):
+        from benchmarks.learn_table import table
+
+        parts += [
+            "### SSPG with the sample entropy of the squashed policy\n",
+            "The same run with `agent.entropy_estimator='sample'` (`H(s') = -mean_i log pi(a_i|s')` of the tanh "
+            "policy instead of the pre-tanh Gaussian's closed form). "
+            "Logs: `benchmarks/results/learn_sspg_sample_entropy/`.\n",
+            table(variant),
+        ]
     for name, title, command in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")
         if os.path.exists(path):
