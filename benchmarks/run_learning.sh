@@ -1,27 +1,29 @@
 #!/usr/bin/env bash
-# The learning benchmark behind RESULTS.md: SSPG and SAC, 3 seeds each, two processes side by side.
-#   bash benchmarks/run_learning.sh     (about an hour on 2 CPU cores)
-# Both agents get the same settings: lr 1e-3 for actor and critic (3e-4 left both short of the
-# bar on InvertedPendulum-v5 in 20k steps, see RESULTS.md), everything else at its default.
+# The learning benchmark behind RESULTS.md, in two lanes side by side (about 1.5 hours on 2 cores):
+#   bash benchmarks/run_learning.sh
+# Every run: lr 1e-3 for actor and critic (at the default 3e-4 neither agent reached the
+# InvertedPendulum bar in 20k steps in a first try), everything else at the agent's default.
+# SSPG with its paper defaults ran one seed on cartpole-swingup: the session's compute went to
+# three seeds of the sample-entropy variant instead (see RESULTS.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=benchmarks/results/learn
-mkdir -p "$out/logs"
-for agent in sspg sac; do
-  (
-    python benchmarks/learn.py --env gym:InvertedPendulum-v5 --agent "$agent" --steps 20000 \
-      --start-steps 1000 --eval-every 2000 --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 --out "$out"
-    python benchmarks/learn.py --env dmc:cartpole-swingup --agent "$agent" --steps 50000 \
-      --start-steps 5000 --eval-every 2500 --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 --out "$out"
-  ) > "$out/logs/$agent.log" 2>&1 &
-done
+variant=benchmarks/results/learn_sspg_sample_entropy
+mkdir -p "$out/logs" "$variant/logs"
+common=(--set actor_lr=1e-3 critic_lr=1e-3)
+ip=(--env gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 --eval-every 2000)
+cartpole=(--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500)
+sample=("entropy_estimator='sample'")
+(
+  python benchmarks/learn.py "${ip[@]}" --agent sspg --seeds 0 1 2 "${common[@]}" --out "$out"
+  python benchmarks/learn.py "${cartpole[@]}" --agent sspg --seeds 0 "${common[@]}" --out "$out"
+  python benchmarks/learn.py "${ip[@]}" --agent sspg --seeds 0 1 2 "${common[@]}" "${sample[@]}" --out "$variant"
+) > "$out/logs/lane1.log" 2>&1 &
+(
+  python benchmarks/learn.py "${ip[@]}" --agent sac --seeds 0 1 2 "${common[@]}" --out "$out"
+  python benchmarks/learn.py "${cartpole[@]}" --agent sac --seeds 0 1 2 "${common[@]}" --out "$out"
+  python benchmarks/learn.py "${cartpole[@]}" --agent sspg --seeds 0 1 2 "${common[@]}" "${sample[@]}" --out "$variant"
+) > "$out/logs/lane2.log" 2>&1 &
 wait
 python benchmarks/learn_table.py "$out" | tee "$out/table.md"
-
-# SSPG with the squashed policy's sample entropy instead of the closed-form Gaussian one.
-variant=benchmarks/results/learn_sspg_sample_entropy
-mkdir -p "$variant/logs"
-python benchmarks/learn.py --env gym:InvertedPendulum-v5 --agent sspg --steps 20000 --start-steps 1000 \
-  --eval-every 2000 --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 "entropy_estimator='sample'" \
-  --out "$variant" > "$variant/logs/sspg.log" 2>&1
 python benchmarks/learn_table.py "$variant" | tee "$variant/table.md"
