@@ -155,7 +155,8 @@ def setup(config) -> Run:
     resume = None
     ckpt_dir = checkpoints.checkpoint_dir(workdir)
     if checkpoints.list_checkpoints(ckpt_dir) or os.path.lexists(os.path.join(ckpt_dir, checkpoints.LATEST)):
-        resume = checkpoints.load(ckpt_dir, map_location=cfg["device"])
+        # On the CPU: RNG states and replay must be host tensors; modules copy to their device.
+        resume = checkpoints.load(ckpt_dir, map_location="cpu")
         try:
             _check_same_run(checkpoints.saved_config(resume), cfg, resume["path"])
         except ConfigError as error:
