@@ -49,7 +49,8 @@ class PolicyOutput(NamedTuple):
 
     Attributes:
       action: `tanh(u)`, shape `[num_samples, batch, action_dim]`.
-      log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`.
+      log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`
+        (None when not asked for).
       entropy: closed-form entropy of the pre-tanh Gaussian, `[batch]`.
       mean_action: `tanh(mu)`, `[batch, action_dim]`.
     """
@@ -73,14 +74,20 @@ class TanhGaussianPolicy(nn.Module):
         mu, log_std = self.net(obs).chunk(2, dim=-1)
         return mu, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
 
-    def forward(self, obs: torch.Tensor, num_samples: int = 1) -> PolicyOutput:
-        """Reparameterised samples `a = tanh(mu + sigma * eps)` with their log-densities."""
+    def forward(self, obs: torch.Tensor, num_samples: int = 1, with_log_prob: bool = True) -> PolicyOutput:
+        """Reparameterised samples `a = tanh(mu + sigma * eps)` with their log-densities.
+
+        `with_log_prob=False` skips the log-densities (`log_prob` is None): a loss that
+        does not use them saves their ops on the hot path.
+        """
         mu, log_std = self.distribution(obs)
         eps = torch.randn((num_samples, *mu.shape), dtype=mu.dtype, device=mu.device)
         u = mu + log_std.exp() * eps
-        # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
-        log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
-        log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
+        log_prob = None
+        if with_log_prob:
+            # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
+            log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
+            log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
         return PolicyOutput(torch.tanh(u), log_prob, gaussian_entropy(log_std), torch.tanh(mu))
 
     @torch.no_grad()

@@ -74,7 +74,8 @@ class SSPGLearner(ActorCriticLearner):
         alpha = self.alpha
         # Line 18: N actions per state. One policy pass serves s (actor) and s' (critic
         # target and H(s')); the critic step in between does not touch the policy.
-        pi = self.policy(torch.cat([batch.obs, batch.next_obs]), num_samples=n)
+        needs_log_prob = self.entropy_estimator == "sample" or self.actor_gradient == "likelihood_ratio"
+        pi = self.policy(torch.cat([batch.obs, batch.next_obs]), num_samples=n, with_log_prob=needs_log_prob)
         actions, next_actions = pi.action[:, :b], pi.action[:, b:]
         if self.entropy_estimator == "gaussian":
             next_entropy = pi.entropy[b:]  # 0.5 * sum log(2 pi e sigma^2), section 6.1
@@ -103,7 +104,7 @@ class SSPGLearner(ActorCriticLearner):
         q_pi = self.frozen_critic_q(batch.obs.expand(n, -1, -1), actions)
         actor_loss = losses.actor_loss(
             q_pi,
-            pi.log_prob[:, :b],
+            None if pi.log_prob is None else pi.log_prob[:, :b],
             next_entropy,
             alpha=alpha,
             actor_gradient=self.actor_gradient,

@@ -58,7 +58,7 @@ def critic_target(
 
 def actor_loss(
     q: torch.Tensor,
-    log_prob: torch.Tensor,
+    log_prob: torch.Tensor | None,
     next_entropy: torch.Tensor,
     *,
     alpha: torch.Tensor | float,
@@ -69,7 +69,7 @@ def actor_loss(
 
     Args:
       q: `min_j Q_j(s, a_i(theta))` with gradient to the actions, `[N, B]`.
-      log_prob: `log pi(a_i|s)`, `[N, B]` (used by "likelihood_ratio").
+      log_prob: `log pi(a_i|s)`, `[N, B]` (used by "likelihood_ratio" only; may be None otherwise).
       next_entropy: `H(.|s')` with gradient to the policy, `[B]`.
       alpha: the temperature.
       actor_gradient: "reparameterized" or "likelihood_ratio".
