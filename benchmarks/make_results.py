@@ -66,9 +66,10 @@ def main() -> None:
         parts += [
             "## Does it learn?\n",
             "SSPG (paper defaults: closed-form Gaussian entropy, eq. 15, reparameterised eq. 14, N = 1, fixed "
-            "alpha 0.2) and SAC (learned alpha), 3 seeds each, deterministic evaluation (`tanh(mu)`, 5 episodes) "
+            "alpha 0.2) and SAC (learned alpha), 3 seeds each (SSPG's paper defaults on cartpole-swingup: one seed), "
+            "deterministic evaluation (`tanh(mu)`, 5 episodes) "
             "on a separate environment. Both use lr 1e-3 for actor and critic; all else is the default. "
-            "Regenerate: `bash benchmarks/run_learning.sh` (about an hour on 2 cores), then this script. "
+            "Regenerate: `bash benchmarks/run_learning.sh` (about 1.5 hours on 2 cores), then this script. "
             "Logs: `benchmarks/results/learn/`.\n",
             table(learn),
             "![learning curves](benchmarks/results/learn/curves.png)\n",
