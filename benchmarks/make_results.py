@@ -78,12 +78,24 @@ def main() -> None:
     if os.path.isdir(variant):
         from benchmarks.learn_table import table
 
+        subprocess.run(
+            [
+                sys.executable,
+                os.path.join(ROOT, "eval", "plot.py"),
+                variant,
+                "--out",
+                os.path.join(variant, "curves.png"),
+            ],
+            check=True,
+            capture_output=True,
+        )
         parts += [
             "### SSPG with the sample entropy of the squashed policy\n",
             "The same run with `agent.entropy_estimator='sample'` (`H(s') = -mean_i log pi(a_i|s')` of the tanh "
             "policy instead of the pre-tanh Gaussian's closed form). "
             "Logs: `benchmarks/results/learn_sspg_sample_entropy/`.\n",
             table(variant),
+            "![learning curves, sample entropy](benchmarks/results/learn_sspg_sample_entropy/curves.png)\n",
         ]
     for name, title, command in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")

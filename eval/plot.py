@@ -94,7 +94,7 @@ def plot(groups, out: str) -> None:
             if e != env:
                 continue
             steps, mean, std = aggregate(seeds)
-            ax.plot(steps, mean, label=f"{agent.upper()} ({len(seeds)} seeds)")
+            ax.plot(steps, mean, label=f"{agent.upper()} (n={len(seeds)} seeds)")
             ax.fill_between(steps, mean - std, mean + std, alpha=0.25)
         ax.set_title(env)
         ax.set_xlabel("environment steps")
