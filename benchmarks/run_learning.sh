@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The learning benchmark behind RESULTS.md, in two lanes side by side (about 1.5 hours on 2 cores):
 #   bash benchmarks/run_learning.sh
-# Every run: lr 1e-3 for actor and critic (at the default 3e-4 neither agent reached the
-# InvertedPendulum bar in 20k steps in a first try), everything else at the agent's default.
+# Every run: lr 1e-3 for actor and critic (at the default 3e-4, a first try of both agents was
+# still far from the InvertedPendulum bar at 14k steps; that run was not kept), all else default.
 # SSPG with its paper defaults ran one seed on cartpole-swingup: the session's compute went to
 # three seeds of the sample-entropy variant instead (see RESULTS.md).
 set -euo pipefail
