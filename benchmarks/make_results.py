@@ -19,19 +19,24 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 SECTIONS = [
     (
         "throughput",
-        "Training throughput against Stable-Baselines3 SAC",
-        "bash benchmarks/record.sh throughput python benchmarks/throughput.py",
+        "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
+        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --steps 1500 --warmup 500 --rounds 3",
     ),
     (
         "env_overhead",
         "Environment wrapper overhead",
-        "bash benchmarks/record.sh env_overhead python benchmarks/env_overhead.py",
+        "bash benchmarks/record.sh env_overhead python benchmarks/env_overhead.py --steps 5000 --rounds 9",
     ),
     ("replay_memory", "Replay memory", "bash benchmarks/record.sh replay_memory python benchmarks/replay_memory.py"),
     (
         "compile_check",
         "Does torch.compile help the update here?",
-        "bash benchmarks/record.sh compile_check python benchmarks/compile_check.py",
+        "bash benchmarks/record.sh compile_check python benchmarks/compile_check.py --updates 100 --rounds 5",
+    ),
+    (
+        "entropy_saturation",
+        "SSPG's logged entropy H(s') by estimator",
+        "bash benchmarks/record.sh entropy_saturation python benchmarks/entropy_saturation.py",
     ),
     (
         "render_speed",
