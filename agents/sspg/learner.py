@@ -97,6 +97,7 @@ class SSPGLearner(ActorCriticLearner):
             entropy_mask=mask,
         )
         q = self.critic(batch.obs, batch.action)
+        # Both critics' mean squared errors, summed as the authors' code (eq. 15 without its 1/2).
         critic_loss = (q - y).square().mean(-1).sum()
         self.critic_step(critic_loss)
 
