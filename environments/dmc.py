@@ -13,7 +13,6 @@ from collections.abc import Callable
 
 import dm_env
 import numpy as np
-import torch
 
 from environments import tasks as custom_tasks
 from environments.base import TaskEnvironment
@@ -114,14 +113,14 @@ class DMCEnvironment(TaskEnvironment):
         name, keys, pos, has_gauss, cached = self._env.task.random.get_state()
         return {
             "name": name,
-            "keys": torch.from_numpy(keys.astype(np.int64)),
+            "keys": keys.tolist(),  # Plain ints: safe to save, and no torch in this layer.
             "pos": int(pos),
             "has_gauss": int(has_gauss),
             "cached_gaussian": float(cached),
         }
 
     def set_rng_state(self, state: dict) -> None:
-        keys = state["keys"].numpy().astype(np.uint32)
+        keys = np.asarray(state["keys"], np.uint32)
         self._env.task.random.set_state(
             (state["name"], keys, state["pos"], state["has_gauss"], state["cached_gaussian"])
         )

@@ -18,7 +18,7 @@ USER_CHOICE = os.environ.get("MUJOCO_GL")  # Read at import, before select_backe
 _UNSET = object()
 _LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
 INSTALL_HINT = (
-    "Install a headless OpenGL: `apt-get install -y libegl1 libgl1 libosmesa6` "
+    "Install a headless OpenGL: `apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6` "
     "(Debian/Ubuntu), or set MUJOCO_GL to a backend that works here."
 )
 
