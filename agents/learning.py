@@ -15,6 +15,7 @@ import torch
 
 from agents.core import Learner
 from agents.networks import TanhGaussianPolicy, TwinCritic
+from agents.optim import LeanAdam
 from agents.replay import Batch, ReplayBuffer
 
 
@@ -78,12 +79,12 @@ class ActorCriticLearner(Learner, abc.ABC):
         self.policy = TanhGaussianPolicy(obs_dim, action_dim, tuple(hidden)).to(self.device)
         self.critic = TwinCritic(obs_dim, action_dim, tuple(hidden)).to(self.device)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_optimizer = _adam(self.policy.parameters(), actor_lr, self.device)
-        self.critic_optimizer = _adam(self.critic.parameters(), critic_lr, self.device)
+        self.actor_optimizer = LeanAdam(self.policy.parameters(), actor_lr, self.device)
+        self.critic_optimizer = LeanAdam(self.critic.parameters(), critic_lr, self.device)
         self.tune_alpha = tune_alpha
         self.target_entropy = float(-action_dim if target_entropy is None else target_entropy)
         self.log_alpha = torch.tensor(float(alpha), device=self.device).log().requires_grad_(tune_alpha)
-        self.alpha_optimizer = _adam([self.log_alpha], alpha_lr, self.device) if tune_alpha else None
+        self.alpha_optimizer = LeanAdam([self.log_alpha], alpha_lr, self.device) if tune_alpha else None
         self._critic_params = list(self.critic.parameters())
         self._target_params = list(self.target_critic.parameters())
         self.num_updates = 0
@@ -165,8 +166,3 @@ class ActorCriticLearner(Learner, abc.ABC):
         if self.alpha_optimizer is not None:
             self.alpha_optimizer.load_state_dict(state["alpha_optimizer"])
         self.num_updates = int(state["num_updates"])
-
-
-def _adam(params, lr: float, device: torch.device) -> torch.optim.Adam:
-    # The fused kernel does the whole step in one call: fewer ops per update.
-    return torch.optim.Adam(params, lr=lr, fused=device.type in ("cpu", "cuda"))

@@ -120,9 +120,10 @@ class TwinCritic(nn.Module):
         batch_shape = obs.shape[:-1]
         x = torch.cat([obs, action], dim=-1).reshape(1, -1, obs.shape[-1] + action.shape[-1])
         x = x.expand(self.num_critics, -1, -1)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = torch.baddbmm(b, x, w)
-            if i < last:
-                x = F.relu(x, inplace=True)
-        return x.reshape(self.num_critics, *batch_shape)
+        *hidden, (w_out, b_out) = zip(self.weights, self.biases)
+        for w, b in hidden:
+            x = F.relu(torch.baddbmm(b, x, w), inplace=True)
+        # One output unit: a dot product. On the CPU it costs about half of a one-column
+        # bmm forward and backward (whose backward copies operands for a rank-1 product).
+        q = (x * w_out.mT).sum(-1) + b_out[..., 0]
+        return q.reshape(self.num_critics, *batch_shape)
