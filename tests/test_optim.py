@@ -1,0 +1,51 @@
+"""LeanAdam computes what torch.optim.Adam computes, across a checkpoint round trip."""
+
+import pytest
+import torch
+
+from agents.optim import LeanAdam
+
+
+def _steps(opt, params, grads):
+    for g in grads:
+        opt.zero_grad(set_to_none=True)
+        for p, gp in zip(params, g):
+            p.grad = gp.clone()
+        opt.step()
+
+
+def test_lean_adam_matches_torch_adam_and_resumes_from_its_state_dict():
+    torch.manual_seed(0)
+    init = [torch.randn(5, 3), torch.randn(3)]
+    grads = [[torch.randn(5, 3), torch.randn(3)] for _ in range(6)]
+    ref = [p.clone().requires_grad_() for p in init]
+    ref_opt = torch.optim.Adam(ref, lr=1e-2)
+    _steps(ref_opt, ref, grads)
+
+    lean = [p.clone().requires_grad_() for p in init]
+    lean_opt = LeanAdam(lean, 1e-2, torch.device("cpu"))
+    _steps(lean_opt, lean, grads[:3])
+    resumed = [p.detach().clone().requires_grad_() for p in lean]
+    resumed_opt = LeanAdam(resumed, 1e-2, torch.device("cpu"))
+    resumed_opt.load_state_dict(lean_opt.state_dict())
+    _steps(resumed_opt, resumed, grads[3:])
+
+    for r, p in zip(ref, resumed):
+        torch.testing.assert_close(p, r, rtol=1e-6, atol=1e-7)
+    assert int(resumed_opt.state[resumed[0]]["step"]) == 6
+
+
+def test_lean_adam_leaves_parameters_without_gradients_alone():
+    a, b = torch.ones(2, requires_grad=True), torch.ones(2, requires_grad=True)
+    opt = LeanAdam([a, b], 0.1, torch.device("cpu"))
+    _steps(opt, [a, b], [[torch.ones(2), torch.ones(2)]])
+    opt.zero_grad()
+    a.grad = torch.ones(2)
+    before = b.detach().clone()
+    opt.step()
+    assert torch.equal(b.detach(), before) and int(opt.state[b]["step"]) == 1
+
+
+def test_lean_adam_refuses_what_it_does_not_implement():
+    with pytest.raises(ValueError, match="set_to_none"):
+        LeanAdam([torch.ones(1, requires_grad=True)], 0.1, torch.device("cpu")).zero_grad(set_to_none=False)
