@@ -114,13 +114,20 @@ class TwinCritic(nn.Module):
             self.weights.append(nn.Parameter(weight))
             self.biases.append(nn.Parameter(torch.zeros(num_critics, 1, fan_out)))
         self.num_critics = num_critics
+        # (weight, bias) per layer, read once: indexing a ParameterList costs more than the ops.
+        self._layers = tuple(zip(self.weights, self.biases))
+
+    def _apply(self, fn, recurse=True):
+        module = super()._apply(fn, recurse)
+        self._layers = tuple(zip(self.weights, self.biases))  # In case `.to()` made new Parameters.
+        return module
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q-values of shape `[num_critics, *batch]` for `obs [*batch, D]`, `action [*batch, A]`."""
         batch_shape = obs.shape[:-1]
         x = torch.cat([obs, action], dim=-1).reshape(1, -1, obs.shape[-1] + action.shape[-1])
         x = x.expand(self.num_critics, -1, -1)
-        *hidden, (w_out, b_out) = zip(self.weights, self.biases)
+        *hidden, (w_out, b_out) = self._layers
         for w, b in hidden:
             x = F.relu(torch.baddbmm(b, x, w), inplace=True)
         # One output unit: a dot product. On the CPU it costs about half of a one-column

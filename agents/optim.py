@@ -21,6 +21,7 @@ class LeanAdam(torch.optim.Adam):
 
     Supports one parameter group without AMSGrad, weight decay or `maximize` (what the
     learners use); the first step, which creates the state, goes through Adam itself.
+    Optimizer step hooks are not run.
     """
 
     def __init__(self, params: Iterable[torch.Tensor], lr: float, device: torch.device):
@@ -63,3 +64,9 @@ class LeanAdam(torch.optim.Adam):
             maximize=False,
         )
         return None
+
+
+# torch.optim.Optimizer wraps each subclass's `step` in its hook and profiler machinery
+# unless the function is marked as already wrapped. That wrapper costs about as much as
+# the kernel here; LeanAdam.step runs no optimizer hooks.
+LeanAdam.step.hooked = True
