@@ -173,7 +173,7 @@ def _batch(terminal_all=False):
 def test_sspg_actor_uses_the_entropy_of_the_next_state():
     # With a zero last critic layer and no critic learning, Q has no gradient: the policy's
     # whole gradient is -alpha * grad mean H(.|s'), at the *next* states of the batch.
-    learner = _learner(SSPGLearner, critic_lr=0.0)
+    learner = _learner(SSPGLearner, critic_lr=0.0, entropy_estimator="gaussian")
     with torch.no_grad():
         learner.critic.weights[-1].zero_()
     batch = _batch()
@@ -184,6 +184,28 @@ def test_sspg_actor_uses_the_entropy_of_the_next_state():
     expected = torch.autograd.grad(-ALPHA * gaussian_entropy(log_std).mean(), list(reference.parameters()))
     for p, e in zip(learner.policy.parameters(), expected):
         torch.testing.assert_close(p.grad, e, rtol=1e-5, atol=1e-7)
+
+
+def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
+    # As above, with the default estimator: the policy's whole gradient is that of
+    # -alpha * mean_B[-(1/N) sum_i log pi(a_i|s')], with the same noise as the update.
+    learner = _learner(SSPGLearner, critic_lr=0.0, num_action_samples=3)
+    assert learner.entropy_estimator == "sample"
+    with torch.no_grad():
+        learner.critic.weights[-1].zero_()
+    batch = _batch()
+    reference = TanhGaussianPolicy(4, 2, (16, 16))
+    reference.load_state_dict(learner.policy.state_dict())
+    torch.manual_seed(7)
+    learner.update(batch)
+    torch.manual_seed(7)
+    out = reference(torch.cat([batch.obs, batch.next_obs]), num_samples=3)
+    next_entropy = -out.log_prob[:, 8:].mean(0)
+    expected = torch.autograd.grad(-ALPHA * next_entropy.mean(), list(reference.parameters()))
+    for p, e in zip(learner.policy.parameters(), expected):
+        torch.testing.assert_close(p.grad, e, rtol=1e-5, atol=1e-7)
+    # It reaches the mean head too (through a = tanh(mu + sigma eps)), unlike the closed form.
+    assert learner.policy.net[-1].weight.grad[:2].abs().sum() > 0
 
 
 def test_sspg_entropy_mask_reaches_the_actor():
@@ -211,7 +233,7 @@ def test_target_networks_move_by_exactly_tau(cls):
         {},
         {"num_action_samples": 4},
         {"actor_gradient": "likelihood_ratio"},
-        {"entropy_estimator": "sample", "num_action_samples": 3},
+        {"entropy_estimator": "gaussian", "num_action_samples": 3},
         {"entropy_in_critic_target": False},
         {"tune_alpha": True},
     ],

@@ -25,8 +25,11 @@ class SSPGConfig(ActorCriticConfig):
       num_action_samples: N of eq. 13-15, policy samples per state (authors' code: 1).
       entropy_in_critic_target: eq. 15 (True, authors' code) or eq. 16/17 (False).
       actor_gradient: "reparameterized" (eq. 14) or "likelihood_ratio" (authors' code).
-      entropy_estimator: "gaussian", the closed form of the pre-tanh Gaussian (section
-        6.1, authors' code), or "sample", `-mean_i log pi(a_i|s')` of the squashed policy.
+      entropy_estimator: "sample", `-mean_i log pi(a_i|s')`, the entropy of the policy
+        that acts (tanh-squashed) as eq. 7 defines it; or "gaussian", the closed form of
+        section 6.1, exact for the pre-tanh Gaussian (authors' code). The closed form is
+        unbounded in sigma while the squashed policy's entropy is not, so `alpha * H(s')`
+        drives log-std to its clamp (RESULTS.md); hence the default.
       mask_entropy_at_termination: drop `alpha H(s')` at terminal `s'` (authors': False).
 
     `alpha` is fixed at 0.2 as the authors' (0.1 for their Humanoid).
@@ -36,7 +39,7 @@ class SSPGConfig(ActorCriticConfig):
     num_action_samples: int = 1
     entropy_in_critic_target: bool = True
     actor_gradient: str = "reparameterized"
-    entropy_estimator: str = "gaussian"
+    entropy_estimator: str = "sample"
     mask_entropy_at_termination: bool = False
 
 
@@ -52,7 +55,7 @@ class SSPGLearner(ActorCriticLearner):
         num_action_samples: int = 1,
         entropy_in_critic_target: bool = True,
         actor_gradient: str = "reparameterized",
-        entropy_estimator: str = "gaussian",
+        entropy_estimator: str = "sample",
         mask_entropy_at_termination: bool = False,
         **kwargs,
     ):
