@@ -70,16 +70,16 @@ def main() -> None:
         )
         parts += [
             "## Does it learn?\n",
-            "SSPG (paper defaults: closed-form Gaussian entropy, eq. 15, reparameterised eq. 14, N = 1, fixed "
-            "alpha 0.2) and SAC (learned alpha), 3 seeds each (SSPG's paper defaults on cartpole-swingup: one seed), "
-            "deterministic evaluation (`tanh(mu)`, 5 episodes) "
-            "on a separate environment. Both use lr 1e-3 for actor and critic; all else is the default. "
-            "Regenerate: `bash benchmarks/run_learning.sh` (about 1.5 hours on 2 cores), then this script. "
-            "Logs: `benchmarks/results/learn/`.\n",
+            "SSPG with its defaults (the sample entropy of the tanh policy, eq. 15, reparameterised eq. 14, N = 1, "
+            "fixed alpha 0.2) and SAC (learned alpha), 3 seeds each, deterministic evaluation (`tanh(mu)`, "
+            "5 episodes) on a separate environment. Both use lr 1e-3 for actor and critic; all else is the "
+            "default. Regenerate: `bash benchmarks/run_learning.sh` (about 2 hours on 2 cores; "
+            "`bash benchmarks/run_learning.sh sspg` for one group), then this script. "
+            "Logs: `benchmarks/results/learn/`; each run's resolved config is its `config.json`.\n",
             table(learn),
             "![learning curves](benchmarks/results/learn/curves.png)\n",
         ]
-    variant = os.path.join(RESULTS, "learn_sspg_sample_entropy")
+    variant = os.path.join(RESULTS, "learn_sspg_gaussian_entropy")
     if os.path.isdir(variant):
         from benchmarks.learn_table import table
 
@@ -95,12 +95,15 @@ def main() -> None:
             capture_output=True,
         )
         parts += [
-            "### SSPG with the sample entropy of the squashed policy\n",
-            "The same run with `agent.entropy_estimator='sample'` (`H(s') = -mean_i log pi(a_i|s')` of the tanh "
-            "policy instead of the pre-tanh Gaussian's closed form). "
-            "Logs: `benchmarks/results/learn_sspg_sample_entropy/`.\n",
+            "### SSPG with the closed-form entropy of the pre-tanh Gaussian\n",
+            "The same runs with `agent.entropy_estimator='gaussian'` (section 6.1's "
+            "`0.5 * sum log(2 pi e sigma^2)`, the authors' code's choice; one seed on cartpole-swingup). "
+            "The closed form grows without bound in sigma while the tanh policy's entropy cannot, so "
+            "`alpha * H(s')` drives log-std to its clamp (`benchmarks/results/entropy_saturation.txt`) "
+            "and the training policy stays at its widest. "
+            "Logs: `benchmarks/results/learn_sspg_gaussian_entropy/`.\n",
             table(variant),
-            "![learning curves, sample entropy](benchmarks/results/learn_sspg_sample_entropy/curves.png)\n",
+            "![learning curves, closed-form entropy](benchmarks/results/learn_sspg_gaussian_entropy/curves.png)\n",
         ]
     for name, title, command in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")
