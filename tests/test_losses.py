@@ -3,6 +3,7 @@
 Each test would fail if a sign, a discount, a mask or a detach were wrong.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -65,6 +66,22 @@ def test_twin_critic_is_two_independent_mlps():
                 x = torch.relu(x)
         torch.testing.assert_close(q[j], x[:, 0])
     assert critic(obs.expand(4, 6, 3), act.expand(4, 6, 2)).shape == (2, 4, 6)
+
+
+def test_twin_critic_follows_its_parameters_through_copies_and_conversions():
+    torch.manual_seed(0)
+    critic = TwinCritic(3, 2, (5, 4))
+    obs, act = torch.randn(6, 3), torch.randn(6, 2)
+    twin = copy.deepcopy(critic)
+    with torch.no_grad():
+        twin.biases[-1].add_(1.0)
+    torch.testing.assert_close(twin(obs, act), critic(obs, act) + 1.0)
+    torch.__future__.set_overwrite_module_params_on_conversion(True)
+    try:
+        critic.double()  # Makes new Parameter objects.
+    finally:
+        torch.__future__.set_overwrite_module_params_on_conversion(False)
+    assert critic(obs.double(), act.double()).dtype == torch.float64
 
 
 # Two transitions: index 0 is terminal (d = 0), index 1 a time-limit end (d = 1).
