@@ -30,6 +30,11 @@ class LeanAdam(torch.optim.Adam):
             raise ValueError("LeanAdam takes one parameter group.")
         self._params = list(self.param_groups[0]["params"])
 
+    def __setstate__(self, state):
+        # Optimizer's copy/pickle state holds param_groups, not our list: rebuild it.
+        super().__setstate__(state)
+        self._params = list(self.param_groups[0]["params"])
+
     def zero_grad(self, set_to_none: bool = True) -> None:
         if not set_to_none:
             raise ValueError("LeanAdam only drops gradients (set_to_none=True).")

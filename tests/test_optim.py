@@ -1,5 +1,7 @@
 """LeanAdam computes what torch.optim.Adam computes, across a checkpoint round trip."""
 
+import copy
+
 import pytest
 import torch
 
@@ -49,3 +51,13 @@ def test_lean_adam_leaves_parameters_without_gradients_alone():
 def test_lean_adam_refuses_what_it_does_not_implement():
     with pytest.raises(ValueError, match="set_to_none"):
         LeanAdam([torch.ones(1, requires_grad=True)], 0.1, torch.device("cpu")).zero_grad(set_to_none=False)
+
+
+def test_a_deep_copy_steps_its_own_parameters():
+    a = torch.ones(2, requires_grad=True)
+    opt = LeanAdam([a], 0.1, torch.device("cpu"))
+    _steps(opt, [a], [[torch.ones(2)]] * 2)
+    twin_a, twin_opt = copy.deepcopy((a, opt))
+    _steps(twin_opt, [twin_a], [[torch.ones(2)]])
+    assert torch.equal(a.detach(), torch.full((2,), a[0].item())) and not torch.equal(twin_a, a)
+    assert int(twin_opt.state[twin_a]["step"]) == 3 and int(opt.state[a]["step"]) == 2
