@@ -20,7 +20,7 @@ SECTIONS = [
     (
         "throughput",
         "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
-        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --steps 1500 --warmup 500 --rounds 3",
+        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --steps 1500 --warmup 500 --rounds 5",
     ),
     (
         "env_overhead",
@@ -75,7 +75,10 @@ def main() -> None:
             "5 episodes) on a separate environment. Both use lr 1e-3 for actor and critic; all else is the "
             "default. Regenerate: `bash benchmarks/run_learning.sh` (about 2 hours on 2 cores; "
             "`bash benchmarks/run_learning.sh sspg` for one group), then this script. "
-            "Logs: `benchmarks/results/learn/`; each run's resolved config is its `config.json`.\n",
+            "Logs: `benchmarks/results/learn/`; each run's resolved config is its `config.json`. "
+            "SSPG's runs are from commit 48adb7f; SAC's and the closed-form runs below from 46773e5, before "
+            "the update's speed changes (the critics' output layer as a dot product, LeanAdam), which "
+            "change floating-point rounding only.\n",
             table(learn),
             "![learning curves](benchmarks/results/learn/curves.png)\n",
         ]
