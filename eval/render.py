@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     camera = int(args.camera) if args.camera and args.camera.isdigit() else args.camera
     actor = FeedForwardActor(policy, deterministic=True)
-    returns = video.record(
+    episodes = video.record(
         env,
         actor,
         out,
@@ -91,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         camera=camera,
         max_steps=args.max_steps,
     )
-    for i, r in enumerate(returns):
-        print(f"episode {i}: return {r:.1f}")
+    for i, (episode_return, steps) in enumerate(episodes):
+        print(f"episode {i}: return {episode_return:.1f} in {steps} steps")
     print(f"Wrote {out} ({env.frame_rate:g} fps, {args.width}x{args.height}) from {path}")
     env.close()
     return 0

@@ -36,7 +36,7 @@ def record(
     width: int = 640,
     camera=None,
     max_steps: int | None = None,
-) -> list[float]:
+) -> list[tuple[float, int]]:
     """Runs `episodes` episodes with `actor`, renders every control step, writes one MP4.
 
     Args:
@@ -49,7 +49,8 @@ def record(
       max_steps: cut each episode after this many steps.
 
     Returns:
-      Each episode's return.
+      Each episode's `(return, steps)`; the video holds `steps + 1` frames of it (the first
+      observation, then one per control step).
     """
     import imageio.v2 as imageio
 
@@ -73,7 +74,7 @@ def record(
                 writer.append_data(np.asarray(env.render(height, width, camera)))
                 total += float(timestep.reward)
                 steps += 1
-            returns.append(total)
+            returns.append((total, steps))
     finally:
         writer.close()
     return returns

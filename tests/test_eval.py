@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -47,8 +48,11 @@ def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
     )
     assert done.returncode == 0, done.stderr
     assert f"MUJOCO_GL={gl}" in done.stdout and "episode 0: return" in done.stdout and str(out) in done.stdout
+    # The policy may end a Hopper episode (unhealthy) before --max-steps.
+    steps = int(re.search(r"episode 0: return \S+ in (\d+) steps", done.stdout).group(1))
+    assert 5 <= steps <= 29 and (steps == 29 or env.startswith("gym"))
     frames = iio.imread(out)
-    assert frames.shape == (30, 120, 160, 3)  # The first frame and one per control step.
+    assert frames.shape == (steps + 1, 120, 160, 3)  # The first frame and one per control step.
     assert frames.std() > 5  # Not blank.
     assert np.abs(np.diff(frames.astype(np.float32), axis=0)).mean() > 0  # Not all identical.
     fps = iio.immeta(out)["fps"]
