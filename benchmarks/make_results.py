@@ -20,7 +20,9 @@ SECTIONS = [
     (
         "throughput",
         "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
-        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --steps 1500 --warmup 500 --rounds 5",
+        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --chunk 300 --rounds 12",
+        "Earlier runs, with each contender's 1500 steps one after the other, swung widely from run to run "
+        "as the shared machine's speed drifted: `benchmarks/results/throughput_session_runs.txt`.",
     ),
     (
         "env_overhead",
@@ -108,10 +110,10 @@ def main() -> None:
             table(variant),
             "![learning curves, closed-form entropy](benchmarks/results/learn_sspg_gaussian_entropy/curves.png)\n",
         ]
-    for name, title, command in SECTIONS:
+    for name, title, command, *note in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")
         if os.path.exists(path):
-            parts += [f"## {title}\n", f"Regenerate: `{command}`.\n", _block(path)]
+            parts += [f"## {title}\n", f"Regenerate: `{command}`. {' '.join(note)}\n", _block(path)]
     with open(os.path.join(ROOT, "RESULTS.md"), "w") as f:
         f.write("\n".join(parts))
     print("Wrote RESULTS.md")

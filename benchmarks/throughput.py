@@ -1,12 +1,14 @@
 """Full training steps per second (acting plus one update per step) against Stable-Baselines3 SAC.
 
-    python benchmarks/throughput.py [--steps 2000] [--tasks gym:Walker2d-v5 dmc:walker-walk]
+    python benchmarks/throughput.py [--chunk 300] [--rounds 10] [--tasks gym:Walker2d-v5 dmc:walker-walk]
 
 Same sizes for every contender: batch 256, two hidden layers of 256, one update
-per environment step, the same torch thread count. Each contender first fills
-replay with random actions (not timed), then trains for `--steps` timed steps.
-Contenders alternate within each of `--rounds` rounds; the table reports the
-median rate and its ratio to SB3 SAC measured in the same run.
+per environment step, the same torch thread count. Each contender is built once per
+task and first fills replay with random actions (not timed); then the contenders
+take turns, `--chunk` timed steps each, for `--rounds` rounds (the order rotates).
+The machine is shared and its speed drifts over minutes, so the ratio reported is
+the median over rounds of each round's paired ratio (contender / SB3 SAC, measured
+seconds apart), with the lowest and highest; steps/s is over all timed steps.
 """
 
 from __future__ import annotations
@@ -25,14 +27,13 @@ import agents  # noqa: E402
 import environments  # noqa: E402
 
 
-def _ours(name: str, agent_config: dict, warmup: int, steps: int, device: str) -> float:
+def _ours(name: str, agent_config: dict, warmup: int, device: str):
+    """Returns `run(steps)` for our agent, after `warmup` untimed steps."""
     env = environments.make(name, seed=0)
     agent = agents.make_agent(agent_config, env, seed=0, start_steps=warmup, device=device)
     loop = agents.EnvironmentLoop(env, agent)
     loop.run(num_steps=warmup)
-    start = time.perf_counter()
-    loop.run(num_steps=steps)
-    return steps / (time.perf_counter() - start)
+    return lambda steps: loop.run(num_steps=steps)
 
 
 class _GymView:
@@ -60,7 +61,8 @@ class _GymView:
         return View()
 
 
-def _sb3(name: str, warmup: int, steps: int, device: str) -> float:
+def _sb3(name: str, warmup: int, total: int, device: str):
+    """Returns `run(steps)` for Stable-Baselines3 SAC, after `warmup` untimed steps."""
     import gymnasium
     from stable_baselines3 import SAC
 
@@ -70,7 +72,7 @@ def _sb3(name: str, warmup: int, steps: int, device: str) -> float:
         env,
         learning_starts=warmup,
         batch_size=256,
-        buffer_size=warmup + steps + 10,
+        buffer_size=warmup + total + 10,
         train_freq=1,
         gradient_steps=1,
         policy_kwargs={"net_arch": [256, 256]},
@@ -79,40 +81,43 @@ def _sb3(name: str, warmup: int, steps: int, device: str) -> float:
         verbose=0,
     )
     model.learn(total_timesteps=warmup)
-    start = time.perf_counter()
-    model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    return steps / (time.perf_counter() - start)
+    return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", nargs="+", default=["gym:Walker2d-v5", "dmc:walker-walk"])
-    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--chunk", type=int, default=300, help="timed steps per contender per round")
+    parser.add_argument("--rounds", type=int, default=10)
     parser.add_argument("--warmup", type=int, default=1000)
-    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--num-action-samples", type=int, nargs="+", default=[1])
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    contenders = {"sb3-sac": lambda n: _sb3(n, args.warmup, args.steps, args.device)}
-    for n_samples in args.num_action_samples:
-        cfg = {"name": "sspg", "num_action_samples": n_samples}
-        contenders[f"sspg-N{n_samples}"] = lambda n, cfg=cfg: _ours(n, cfg, args.warmup, args.steps, args.device)
-    contenders["sac"] = lambda n: _ours(n, {"name": "sac"}, args.warmup, args.steps, args.device)
+    total = args.chunk * args.rounds
     print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
-    print(f"{args.steps} timed steps, {args.rounds} rounds")
-    print(f"{'task':<20}{'contender':<12}{'steps/s':>10}{'x SB3 SAC':>11}")
+    print(f"{args.rounds} rounds of {args.chunk} timed steps per contender")
+    print(f"{'task':<20}{'contender':<12}{'steps/s':>10}{'x SB3 SAC':>11}   lowest-highest round")
     for name in args.tasks:
-        rates: dict[str, list[float]] = {k: [] for k in contenders}
-        for _ in range(args.rounds):
-            for key, run in contenders.items():
-                torch.manual_seed(0)
-                rates[key].append(run(name))
-        base = statistics.median(rates["sb3-sac"])
-        for key, values in rates.items():
-            rate = statistics.median(values)
-            print(f"{name:<20}{key:<12}{rate:>10.1f}{rate / base:>10.2f}x")
+        torch.manual_seed(0)
+        contenders = {"sb3-sac": _sb3(name, args.warmup, total, args.device)}
+        for n_samples in args.num_action_samples:
+            cfg = {"name": "sspg", "num_action_samples": n_samples}
+            contenders[f"sspg-N{n_samples}"] = _ours(name, cfg, args.warmup, args.device)
+        contenders["sac"] = _ours(name, {"name": "sac"}, args.warmup, args.device)
+        keys = list(contenders)
+        seconds: dict[str, list[float]] = {k: [] for k in keys}
+        for r in range(args.rounds):
+            for key in keys[r % len(keys) :] + keys[: r % len(keys)]:
+                start = time.perf_counter()
+                contenders[key](args.chunk)
+                seconds[key].append(time.perf_counter() - start)
+        for key in keys:
+            rate = total / sum(seconds[key])
+            ratios = [b / t for t, b in zip(seconds[key], seconds["sb3-sac"])]
+            spread = f"{min(ratios):.2f}-{max(ratios):.2f}"
+            print(f"{name:<20}{key:<12}{rate:>10.1f}{statistics.median(ratios):>10.2f}x   {spread}")
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ def record(
     if height % 2 or width % 2:
         raise ValueError(f"Video size must be even for H.264, got {width}x{height}.")
     check_writable(path)
-    returns = []
+    episodes_done = []
     writer = imageio.get_writer(
         path, fps=env.frame_rate, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=2
     )
@@ -74,7 +74,7 @@ def record(
                 writer.append_data(np.asarray(env.render(height, width, camera)))
                 total += float(timestep.reward)
                 steps += 1
-            returns.append((total, steps))
+            episodes_done.append((total, steps))
     finally:
         writer.close()
-    return returns
+    return episodes_done
