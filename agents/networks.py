@@ -52,13 +52,11 @@ class PolicyOutput(NamedTuple):
       log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`
         (None when not asked for).
       entropy: closed-form entropy of the pre-tanh Gaussian, `[batch]`.
-      mean_action: `tanh(mu)`, `[batch, action_dim]`.
     """
 
     action: torch.Tensor
     log_prob: torch.Tensor
     entropy: torch.Tensor
-    mean_action: torch.Tensor
 
 
 class TanhGaussianPolicy(nn.Module):
@@ -88,7 +86,7 @@ class TanhGaussianPolicy(nn.Module):
             # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
             log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
             log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
-        return PolicyOutput(torch.tanh(u), log_prob, gaussian_entropy(log_std), torch.tanh(mu))
+        return PolicyOutput(torch.tanh(u), log_prob, gaussian_entropy(log_std))
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
