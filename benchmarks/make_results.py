@@ -25,6 +25,11 @@ SECTIONS = [
         "as the shared machine's speed drifted: `benchmarks/results/throughput_session_runs.txt`.",
     ),
     (
+        "throughput_repeat",
+        "Training throughput, a second run of the same benchmark",
+        "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py --chunk 300 --rounds 12",
+    ),
+    (
         "env_overhead",
         "Environment wrapper overhead",
         "bash benchmarks/record.sh env_overhead python benchmarks/env_overhead.py --steps 5000 --rounds 9",

@@ -10,6 +10,8 @@ out=benchmarks/results/$name.txt
 mkdir -p benchmarks/results
 {
   echo "\$ $*"
-  echo "# $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) CPU cores, $(python -c 'import platform; print(platform.processor() or platform.machine())')"
+  commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+  [ -z "$(git status --porcelain -- agents environments benchmarks/*.py 2>/dev/null)" ] || commit="$commit+changes"
+  echo "# $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) CPU cores, $(python -c 'import platform; print(platform.processor() or platform.machine())'), commit $commit"
   "$@" 2>&1 | grep -v -i -E "warn|^\s*$|UserWarning"
 } | tee "$out"
