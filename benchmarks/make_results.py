@@ -118,7 +118,7 @@ def main() -> None:
     for name, title, command, *note in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")
         if os.path.exists(path):
-            parts += [f"## {title}\n", f"Regenerate: `{command}`. {' '.join(note)}\n", _block(path)]
+            parts += [f"## {title}\n", " ".join([f"Regenerate: `{command}`.", *note]) + "\n", _block(path)]
     with open(os.path.join(ROOT, "RESULTS.md"), "w") as f:
         f.write("\n".join(parts))
     print("Wrote RESULTS.md")
