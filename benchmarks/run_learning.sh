@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The learning benchmark behind RESULTS.md, in two lanes side by side (one torch thread each):
-#   bash benchmarks/run_learning.sh                # all three groups, about 2 hours on 2 cores
-#   bash benchmarks/run_learning.sh sspg           # one group: sspg, sac or gaussian
+#   bash benchmarks/run_learning.sh                # all three groups
+#   bash benchmarks/run_learning.sh sspg           # one group (sspg, sac or gaussian); sspg took 22 minutes here
 # Groups: sspg = SSPG with its defaults; sac = the SAC baseline (both in benchmarks/results/learn/);
 # gaussian = SSPG with entropy_estimator='gaussian', the authors' code's closed-form entropy
 # (benchmarks/results/learn_sspg_gaussian_entropy/; one seed on cartpole-swingup).
