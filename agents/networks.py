@@ -51,12 +51,13 @@ class PolicyOutput(NamedTuple):
       action: `tanh(u)`, shape `[num_samples, batch, action_dim]`.
       log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`
         (None when not asked for).
-      entropy: closed-form entropy of the pre-tanh Gaussian, `[batch]`.
+      log_std: the pre-tanh Gaussian's log-std, clamped, `[batch, action_dim]` (for its
+        closed-form entropy, `gaussian_entropy(log_std)`).
     """
 
     action: torch.Tensor
     log_prob: torch.Tensor
-    entropy: torch.Tensor
+    log_std: torch.Tensor
 
 
 class TanhGaussianPolicy(nn.Module):
@@ -86,7 +87,7 @@ class TanhGaussianPolicy(nn.Module):
             # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
             log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
             log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
-        return PolicyOutput(torch.tanh(u), log_prob, gaussian_entropy(log_std))
+        return PolicyOutput(torch.tanh(u), log_prob, log_std)
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:

@@ -9,6 +9,8 @@ take turns, `--chunk` timed steps each, for `--rounds` rounds (the order rotates
 The machine is shared and its speed drifts over minutes, so the ratio reported is
 the median over rounds of each round's paired ratio (contender / SB3 SAC, measured
 seconds apart), with the lowest and highest; steps/s is over all timed steps.
+Our loop ends its episode at each chunk's end (one extra reset per chunk, counted
+against us); SB3's `learn` carries its episode over.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def test_closed_form_entropy_equals_torch_normal_entropy():
 def test_entropy_gradient_reaches_only_the_log_std_head():
     torch.manual_seed(0)
     policy = TanhGaussianPolicy(4, 3, (8, 8))
-    policy(torch.randn(6, 4)).entropy.sum().backward()
+    gaussian_entropy(policy(torch.randn(6, 4)).log_std).sum().backward()
     last = policy.net[-1]
     assert last.weight.grad[3:].abs().sum() > 0  # log-std rows.
     assert last.weight.grad[:3].abs().sum() == 0  # mean rows.
@@ -157,7 +157,7 @@ def test_actor_gradient_contains_exactly_alpha_grad_next_entropy():
     obs, next_obs = torch.randn(8, 4), torch.randn(8, 4)
     pi = policy(torch.cat([obs, next_obs]), num_samples=3)
     q = critic(obs.expand(3, -1, -1), pi.action[:, :8]).min(0).values
-    next_entropy = pi.entropy[8:]
+    next_entropy = gaussian_entropy(pi.log_std[8:])
     for gradient in ("reparameterized", "likelihood_ratio"):
         args = dict(actor_gradient=gradient)
         with_h = _policy_grads(policy, losses.actor_loss(q, pi.log_prob[:, :8], next_entropy, alpha=ALPHA, **args))

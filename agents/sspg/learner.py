@@ -10,6 +10,7 @@ import dataclasses
 import torch
 
 from agents.learning import ActorCriticConfig, ActorCriticLearner
+from agents.networks import gaussian_entropy
 from agents.replay import Batch
 from agents.sspg import losses
 
@@ -81,7 +82,7 @@ class SSPGLearner(ActorCriticLearner):
         pi = self.policy(torch.cat([batch.obs, batch.next_obs]), num_samples=n, with_log_prob=needs_log_prob)
         actions, next_actions = pi.action[:, :b], pi.action[:, b:]
         if self.entropy_estimator == "gaussian":
-            next_entropy = pi.entropy[b:]  # 0.5 * sum log(2 pi e sigma^2), section 6.1
+            next_entropy = gaussian_entropy(pi.log_std[b:])  # 0.5 * sum log(2 pi e sigma^2), section 6.1
         else:
             next_entropy = -pi.log_prob[:, b:].mean(0)
         mask = (batch.discount > 0).float() if self.mask_entropy_at_termination else 1.0
