@@ -1,6 +1,6 @@
 """Full training steps per second (acting plus one update per step) against Stable-Baselines3 SAC.
 
-    python benchmarks/throughput.py [--chunk 300] [--rounds 10] [--tasks gym:Walker2d-v5 dmc:walker-walk]
+    python benchmarks/throughput.py [--chunk 100] [--rounds 36] [--tasks gym:Walker2d-v5 dmc:walker-walk]
 
 Same sizes for every contender: batch 256, two hidden layers of 256, one update
 per environment step, the same torch thread count. Each contender is built once per
@@ -8,7 +8,9 @@ task and first fills replay with random actions (not timed); then the contenders
 take turns, `--chunk` timed steps each, for `--rounds` rounds (the order rotates).
 The machine is shared and its speed drifts over minutes, so the ratio reported is
 the median over rounds of each round's paired ratio (contender / SB3 SAC, measured
-seconds apart), with the lowest and highest; steps/s is over all timed steps.
+seconds apart), with a 95% bootstrap interval for that median (resampling rounds) and
+the lowest and highest round; steps/s is over all timed steps. Short chunks keep each
+pair close in time; many rounds narrow the interval.
 Our loop ends its episode at each chunk's end (one extra reset per chunk, counted
 against us); SB3's `learn` carries its episode over.
 """
@@ -86,11 +88,19 @@ def _sb3(name: str, warmup: int, total: int, device: str):
     return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
 
 
+def _median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float, float]:
+    """A 95% percentile-bootstrap interval for the median of `ratios` (rounds resampled)."""
+    rng = np.random.default_rng(0)
+    samples = rng.choice(np.asarray(ratios), size=(resamples, len(ratios)))
+    low, high = np.percentile(np.median(samples, axis=1), [2.5, 97.5])
+    return float(low), float(high)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", nargs="+", default=["gym:Walker2d-v5", "dmc:walker-walk"])
-    parser.add_argument("--chunk", type=int, default=300, help="timed steps per contender per round")
-    parser.add_argument("--rounds", type=int, default=10)
+    parser.add_argument("--chunk", type=int, default=100, help="timed steps per contender per round")
+    parser.add_argument("--rounds", type=int, default=36)
     parser.add_argument("--warmup", type=int, default=1000)
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
     parser.add_argument("--device", default="cpu")
@@ -100,7 +110,7 @@ def main() -> None:
     total = args.chunk * args.rounds
     print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
     print(f"{args.rounds} rounds of {args.chunk} timed steps per contender")
-    print(f"{'task':<20}{'contender':<12}{'steps/s':>10}{'x SB3 SAC':>11}   lowest-highest round")
+    print(f"{'task':<20}{'contender':<12}{'steps/s':>10}{'x SB3 SAC':>11}   95% interval   lowest-highest round")
     for name in args.tasks:
         torch.manual_seed(0)
         contenders = {"sb3-sac": _sb3(name, args.warmup, total, args.device)}
@@ -118,7 +128,8 @@ def main() -> None:
         for key in keys:
             rate = total / sum(seconds[key])
             ratios = [b / t for t, b in zip(seconds[key], seconds["sb3-sac"])]
-            spread = f"{min(ratios):.2f}-{max(ratios):.2f}"
+            low, high = _median_interval(ratios)
+            spread = f"{low:.2f}-{high:.2f}      {min(ratios):.2f}-{max(ratios):.2f}"
             print(f"{name:<20}{key:<12}{rate:>10.1f}{statistics.median(ratios):>10.2f}x   {spread}")
 
 
