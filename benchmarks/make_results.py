@@ -20,14 +20,15 @@ SECTIONS = [
     (
         "throughput",
         "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
-        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --chunk 300 --rounds 12",
-        "Earlier runs, with each contender's 1500 steps one after the other, swung widely from run to run "
-        "as the shared machine's speed drifted: `benchmarks/results/throughput_session_runs.txt`.",
+        "bash benchmarks/record.sh throughput python benchmarks/throughput.py --rounds 72",
+        "The interval is a 95% bootstrap interval for the median paired ratio. Earlier designs (contenders "
+        "one after the other; then 300-step chunks over 12 rounds, which gave SSPG 1.48x-1.60x on "
+        "Walker2d-v5 and 1.41x-1.55x on walker-walk) are kept in `benchmarks/results/throughput_session_runs.txt`.",
     ),
     (
         "throughput_repeat",
-        "Training throughput, a second run of the same benchmark",
-        "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py --chunk 300 --rounds 12",
+        "Training throughput, a shorter run of the same benchmark (its default 36 rounds)",
+        "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py",
     ),
     (
         "env_overhead",
