@@ -21,14 +21,15 @@ SECTIONS = [
         "throughput",
         "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
         "bash benchmarks/record.sh throughput python benchmarks/throughput.py --rounds 72",
-        "The interval is a 95% bootstrap interval for the median paired ratio. Earlier designs (contenders "
-        "one after the other; then 300-step chunks over 12 rounds, which gave SSPG 1.48x-1.60x on "
-        "Walker2d-v5 and 1.41x-1.55x on walker-walk) are kept in `benchmarks/results/throughput_session_runs.txt`.",
+        "The interval is a 95% bootstrap interval for the median paired ratio. A 36-round run (the default; "
+        "SSPG 1.56x on both tasks, intervals 1.49-1.61 and 1.49-1.63) and the earlier designs (contenders one "
+        "after the other; then 300-step chunks over 12 rounds, which gave SSPG 1.48x-1.60x on Walker2d-v5 and "
+        "1.41x-1.55x on walker-walk) are kept in `benchmarks/results/throughput_session_runs.txt`.",
     ),
     (
         "throughput_repeat",
-        "Training throughput, a shorter run of the same benchmark (its default 36 rounds)",
-        "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py",
+        "Training throughput, a second run of the same benchmark",
+        "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py --rounds 72",
     ),
     (
         "env_overhead",
