@@ -2,26 +2,23 @@
 
 from __future__ import annotations
 
-import contextlib
-
 import dm_env
 import numpy as np
 import torch
 
-from agents.core import Actor, Adder
-from agents.networks import TanhGaussianPolicy
+from agents.core import Actor, Adder, Policy
 
 
 class FeedForwardActor(Actor):
     """Acts with a policy it shares with the learner (so `update()` has nothing to pull).
 
     Args:
-      policy: the learner's policy network.
+      policy: the learner's policy network (anything with `act(obs, deterministic)`).
       adder: where experience goes; None for an evaluation actor.
       deterministic: act with the mean action `tanh(mu)` instead of a sample.
     """
 
-    def __init__(self, policy: TanhGaussianPolicy, adder: Adder | None = None, *, deterministic: bool = False):
+    def __init__(self, policy: Policy, adder: Adder | None = None, *, deterministic: bool = False):
         self._policy = policy
         self._adder = adder
         self.deterministic = deterministic
@@ -39,12 +36,3 @@ class FeedForwardActor(Actor):
     def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         if self._adder is not None:
             self._adder.add(action, next_timestep)
-
-    @contextlib.contextmanager
-    def eval_mode(self):
-        """Acts with the mean action inside the block."""
-        before, self.deterministic = self.deterministic, True
-        try:
-            yield self
-        finally:
-            self.deterministic = before

@@ -68,9 +68,14 @@ class Agent(Actor):
             self._update_credit -= 1.0
         self.actor.update()
 
-    @property
-    def learning_started(self) -> bool:
-        return len(self.replay) >= self._min_replay
+    def evaluation_actor(self) -> FeedForwardActor:
+        """An actor with the mean action `tanh(mu)` of the policy being trained (it follows the learner)."""
+        return FeedForwardActor(self.learner.policy, deterministic=True)
+
+    @staticmethod
+    def learner_state(state: dict[str, Any]) -> dict[str, Any]:
+        """The learner's part of what `state_dict` returned."""
+        return state["learner"]
 
     def state_dict(self) -> dict[str, Any]:
         return {

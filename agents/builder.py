@@ -1,55 +1,30 @@
-"""Builds an agent (`sspg` or `sac`) from its config and an environment's specs.
+"""Builds an agent from its config and an environment's specs, and its evaluation actor from a checkpoint.
 
-Both agents get the same replay, adder, actor and loop; only the learner differs,
-so a comparison between them is a comparison of the algorithms.
+Every agent gets the same replay, adder, actor and loop; only the learner differs,
+so a comparison between SSPG and SAC is a comparison of the algorithms. What is
+inside an agent's saved state is known here and in the agent's classes only.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import dm_env
 
+from agents import registry
 from agents.actors import FeedForwardActor
 from agents.adders import NStepTransitionAdder
 from agents.agent import Agent
+from agents.config import AgentConfig
 from agents.replay import ReplayBuffer
-from agents.sac import SACConfig, SACLearner
-from agents.sspg import SSPGConfig, SSPGLearner
-
-AGENTS = {"sspg": (SSPGConfig, SSPGLearner), "sac": (SACConfig, SACLearner)}
-_NOT_LEARNER_ARGS = ("name", "n_step", "replay_size", "min_replay", "updates_per_step")
 
 
-def default_config(name: str) -> dict[str, Any]:
-    """The defaults of agent `name` as a plain dict."""
-    return dataclasses.asdict(_config_class(name)())
-
-
-def _config_class(name: str):
-    if name not in AGENTS:
-        raise ValueError(f"Unknown agent {name!r}: expected one of {', '.join(AGENTS)} (config field agent.name).")
-    return AGENTS[name][0]
-
-
-def make_config(values: dict[str, Any]):
-    """A typed agent config from a dict; unknown fields are refused by name."""
-    cls = _config_class(values.get("name", "sspg"))
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ValueError(
-            f"Agent {cls.name!r} has no field(s) {', '.join(unknown)}; its fields are {', '.join(sorted(known))}."
-        )
-    values = dict(values)
-    if "hidden" in values:
-        values["hidden"] = tuple(values["hidden"])
-    return cls(**values)
+def _sizes(environment: dm_env.Environment) -> tuple[int, tuple[int, ...]]:
+    return environment.observation_spec().shape[0], tuple(environment.action_spec().shape)
 
 
 def make_agent(
-    config,
+    config: AgentConfig | dict[str, Any],
     environment: dm_env.Environment,
     *,
     seed: int = 0,
@@ -59,24 +34,18 @@ def make_agent(
     """An agent for `environment`'s specs.
 
     Args:
-      config: an `SSPGConfig`/`SACConfig`, or a dict for `make_config`.
+      config: an agent config (e.g. `SSPGConfig`), or an `agent` sub-config dict for
+        `registry.resolve` (`{"name": "sac", ...}`).
       environment: gives the observation and action sizes.
       seed: seeds replay sampling and the random warm-up actions.
       start_steps: environment steps of uniform random actions before the policy acts.
       device: where the networks live ("cpu", "cuda", ...).
     """
     if isinstance(config, dict):
-        config = make_config(config)
-    if config.batch_size > config.replay_size:
-        raise ValueError(
-            f"batch_size ({config.batch_size}) is larger than the replay capacity ({config.replay_size}); "
-            "lower agent.batch_size or raise agent.replay_size."
-        )
-    obs_dim = environment.observation_spec().shape[0]
-    action_shape = environment.action_spec().shape
+        config = registry.resolve(config)
+    obs_dim, action_shape = _sizes(environment)
     replay = ReplayBuffer(config.replay_size, obs_dim, action_shape[0], seed=seed, device=device)
-    learner_args = {k: v for k, v in dataclasses.asdict(config).items() if k not in _NOT_LEARNER_ARGS}
-    learner = AGENTS[config.name][1](obs_dim, action_shape[0], replay, device=device, **learner_args)
+    learner = registry.learner_class(config)(obs_dim, action_shape[0], replay, config, device=device)
     adder = NStepTransitionAdder(replay, n_step=config.n_step, gamma=config.gamma)
     actor = FeedForwardActor(learner.policy, adder)
     return Agent(
@@ -90,3 +59,21 @@ def make_agent(
         updates_per_step=config.updates_per_step,
         seed=seed,
     )
+
+
+def evaluation_actor(
+    config: AgentConfig, environment: dm_env.Environment, agent_state: dict[str, Any], device: str = "cpu"
+) -> FeedForwardActor:
+    """The deterministic actor of a saved agent, without its replay or critics.
+
+    Args:
+      config: the agent config the state was saved with.
+      environment: gives the observation and action sizes.
+      agent_state: what `Agent.state_dict()` returned (e.g. a checkpoint's "agent" entry).
+      device: where the policy lives.
+    """
+    learner = registry.learner_class(config)
+    obs_dim, action_shape = _sizes(environment)
+    policy = learner.make_policy(obs_dim, action_shape[0], config)
+    policy.load_state_dict(learner.policy_state(Agent.learner_state(agent_state)))
+    return FeedForwardActor(policy.to(device).eval(), deterministic=True)

@@ -8,10 +8,20 @@ replay and updates the networks the actor uses.
 from __future__ import annotations
 
 import abc
-from typing import Any
+from typing import Any, Protocol
 
 import dm_env
 import numpy as np
+
+
+class Policy(Protocol):
+    """What an actor acts with: a torch module with `act` (see `agents/networks.py`)."""
+
+    def act(self, obs, deterministic: bool):
+        """One action in [-1, 1] per state (a tensor): the mean action when deterministic."""
+
+    def parameters(self):
+        """The module's parameters (the actor reads their device)."""
 
 
 class Actor(abc.ABC):

@@ -8,46 +8,15 @@ from __future__ import annotations
 
 import abc
 import copy
-import dataclasses
 from typing import Any
 
 import torch
 
+from agents.config import ActorCriticConfig
 from agents.core import Learner
-from agents.networks import TanhGaussianPolicy, TwinCritic
+from agents.networks import LOG_STD_MAX, TanhGaussianPolicy, TwinCritic
 from agents.optim import LeanAdam
 from agents.replay import Batch, ReplayBuffer
-
-
-@dataclasses.dataclass
-class ActorCriticConfig:
-    """The hyperparameters SSPG and SAC share; defaults follow the authors' code.
-
-    Attributes:
-      hidden: hidden layer sizes of the policy and of each critic.
-      n_step: transitions span this many steps (the adder's n-step return).
-      replay_size: replay capacity in observation slots.
-      min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
-      updates_per_step: learner steps per environment step (fractions accumulate).
-      alpha: the temperature (the initial one when tuned).
-      tune_alpha: learn alpha toward `target_entropy` (None: -|A|).
-    """
-
-    name: str = ""
-    hidden: tuple[int, ...] = (256, 256)
-    actor_lr: float = 3e-4
-    critic_lr: float = 3e-4
-    alpha_lr: float = 3e-4
-    batch_size: int = 256
-    gamma: float = 0.99
-    tau: float = 0.005
-    alpha: float = 0.2
-    tune_alpha: bool = False
-    target_entropy: float | None = None
-    n_step: int = 1
-    replay_size: int = 1_000_000
-    min_replay: int = 256
-    updates_per_step: float = 1.0
 
 
 class ActorCriticLearner(Learner, abc.ABC):
@@ -58,36 +27,45 @@ class ActorCriticLearner(Learner, abc.ABC):
         obs_dim: int,
         action_dim: int,
         replay: ReplayBuffer,
-        *,
-        hidden: tuple[int, ...] = (256, 256),
-        actor_lr: float = 3e-4,
-        critic_lr: float = 3e-4,
-        alpha_lr: float = 3e-4,
-        batch_size: int = 256,
-        gamma: float = 0.99,
-        tau: float = 0.005,
-        alpha: float = 0.2,
-        tune_alpha: bool = False,
-        target_entropy: float | None = None,
+        config: ActorCriticConfig,
         device: str | torch.device = "cpu",
     ):
+        self.config = config
         self.device = torch.device(device)
         self.replay = replay
-        self.batch_size = batch_size
-        self.gamma = gamma
-        self.tau = tau
-        self.policy = TanhGaussianPolicy(obs_dim, action_dim, tuple(hidden)).to(self.device)
-        self.critic = TwinCritic(obs_dim, action_dim, tuple(hidden)).to(self.device)
+        self.batch_size = config.batch_size
+        self.gamma = config.gamma
+        self.tau = config.tau
+        self.policy = self.make_policy(obs_dim, action_dim, config).to(self.device)
+        self.critic = TwinCritic(obs_dim, action_dim, config.hidden).to(self.device)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_optimizer = LeanAdam(self.policy.parameters(), actor_lr, self.device)
-        self.critic_optimizer = LeanAdam(self.critic.parameters(), critic_lr, self.device)
-        self.tune_alpha = tune_alpha
-        self.target_entropy = float(-action_dim if target_entropy is None else target_entropy)
-        self.log_alpha = torch.tensor(float(alpha), device=self.device).log().requires_grad_(tune_alpha)
-        self.alpha_optimizer = LeanAdam([self.log_alpha], alpha_lr, self.device) if tune_alpha else None
+        self.actor_optimizer = LeanAdam(self.policy.parameters(), config.actor_lr, self.device)
+        self.critic_optimizer = LeanAdam(self.critic.parameters(), config.critic_lr, self.device)
+        self.tune_alpha = config.tune_alpha
+        te = config.target_entropy
+        self.target_entropy = float(-action_dim if te is None else te)
+        alpha = torch.tensor(float(config.alpha), device=self.device)
+        self.log_alpha = alpha.log().requires_grad_(config.tune_alpha)
+        self.alpha_optimizer = LeanAdam([self.log_alpha], config.alpha_lr, self.device) if config.tune_alpha else None
         self._critic_params = list(self.critic.parameters())
         self._target_params = list(self.target_critic.parameters())
         self.num_updates = 0
+
+    @classmethod
+    def make_policy(cls, obs_dim: int, action_dim: int, config: ActorCriticConfig) -> torch.nn.Module:
+        """The policy network for `config`; a learner with another policy class overrides this."""
+        return TanhGaussianPolicy(obs_dim, action_dim, config.hidden, config.log_std_bound)
+
+    @staticmethod
+    def policy_state(state: dict[str, Any]) -> dict[str, Any]:
+        """The policy's weights inside what `state_dict` returned."""
+        return state["policy"]
+
+    def tensors(self) -> list[torch.Tensor]:
+        """Every learned tensor (networks, targets, alpha), for the finiteness guard."""
+        nets = (self.policy, self.critic, self.target_critic)
+        # A fixed alpha of 0 has log alpha = -inf by design; only a learned one can diverge.
+        return [p for net in nets for p in net.parameters()] + ([self.log_alpha] if self.tune_alpha else [])
 
     @property
     def alpha(self) -> torch.Tensor:
@@ -166,3 +144,9 @@ class ActorCriticLearner(Learner, abc.ABC):
         if self.alpha_optimizer is not None:
             self.alpha_optimizer.load_state_dict(state["alpha_optimizer"])
         self.num_updates = int(state["num_updates"])
+
+
+def log_std_metrics(log_std: torch.Tensor) -> dict[str, torch.Tensor]:
+    """The policy's mean log-std and the fraction of its dimensions at the upper bound."""
+    log_std = log_std.detach()
+    return {"log_std": log_std.mean(), "log_std_at_max": (log_std >= LOG_STD_MAX - 1e-3).float().mean()}

@@ -10,6 +10,9 @@ import numpy as np
 
 from agents.core import Actor
 
+StepHook = Callable[[int], None]
+StopHook = Callable[[], bool]
+
 
 class EnvironmentLoop:
     """Drives `actor` in `environment` (after Acme's `EnvironmentLoop`).
@@ -19,32 +22,28 @@ class EnvironmentLoop:
       actor: selects actions and observes timesteps; `update()` is called after each step
         when `should_update` (that is where an `Agent` learns).
       should_update: call `actor.update()` after every step.
-      on_episode: called with each episode's result dict.
-      on_step: called with the total step count after every step (evaluation, logging).
-      should_stop: polled after every step; True ends the episode there (e.g. on SIGTERM).
+
+    `total_steps` and `total_episodes` count everything this loop ran (a checkpoint
+    restores them).
     """
 
-    def __init__(
-        self,
-        environment: dm_env.Environment,
-        actor: Actor,
-        *,
-        should_update: bool = True,
-        on_episode: Callable[[dict], None] | None = None,
-        on_step: Callable[[int], None] | None = None,
-        should_stop: Callable[[], bool] | None = None,
-    ):
+    def __init__(self, environment: dm_env.Environment, actor: Actor, *, should_update: bool = True):
         self._env = environment
         self._actor = actor
         self._should_update = should_update
-        self._on_episode = on_episode
-        self._on_step = on_step
-        self._should_stop = should_stop
         self.total_steps = 0
         self.total_episodes = 0
 
-    def run_episode(self, max_steps: int | None = None) -> dict:
-        """One episode (or `max_steps` of one); returns return, length and steps per second."""
+    def run_episode(
+        self, max_steps: int | None = None, *, on_step: StepHook | None = None, should_stop: StopHook | None = None
+    ) -> dict:
+        """One episode (or `max_steps` of one); returns return, length and steps per second.
+
+        Args:
+          max_steps: cut the episode after this many steps.
+          on_step: called with the total step count after every step (evaluation, logging).
+          should_stop: polled after every step; True ends the episode there (e.g. on SIGTERM).
+        """
         start = time.perf_counter()
         timestep = self._env.reset()
         self._actor.observe_first(timestep)
@@ -57,14 +56,14 @@ class EnvironmentLoop:
                 self._actor.update()
             episode_return += float(timestep.reward)
             length += 1
-            if self._on_step is not None:
-                self._on_step(self.total_steps + length)
-            if self._should_stop is not None and self._should_stop():
+            if on_step is not None:
+                on_step(self.total_steps + length)
+            if should_stop is not None and should_stop():
                 break
         self.total_steps += length
         self.total_episodes += 1
         elapsed = time.perf_counter() - start
-        result = {
+        return {
             "episode_return": episode_return,
             "episode_length": length,
             "steps_per_second": length / elapsed if elapsed > 0 else float("inf"),
@@ -72,15 +71,26 @@ class EnvironmentLoop:
             "total_episodes": self.total_episodes,
             "complete": timestep.last(),
         }
-        if self._on_episode is not None:
-            self._on_episode(result)
-        return result
 
-    def run(self, num_episodes: int | None = None, num_steps: int | None = None) -> list[dict]:
+    def run(
+        self,
+        num_episodes: int | None = None,
+        num_steps: int | None = None,
+        *,
+        on_step: StepHook | None = None,
+        on_episode: Callable[[dict], None] | None = None,
+        should_stop: StopHook | None = None,
+    ) -> list[dict]:
         """Runs until `num_episodes` episodes or `num_steps` steps, whichever comes first.
 
         With `num_steps`, the last episode is cut where the count is reached, so exactly
-        `num_steps` steps are taken. With neither, runs forever.
+        `num_steps` steps are taken. With neither, runs until `should_stop`.
+
+        Args:
+          num_episodes, num_steps: when to stop.
+          on_step: as in `run_episode`.
+          on_episode: called with each episode's result, after the counters count it.
+          should_stop: as in `run_episode`; also ends the run.
         """
         results: list[dict] = []
         start_steps = self.total_steps
@@ -88,13 +98,16 @@ class EnvironmentLoop:
             remaining = None if num_steps is None else num_steps - (self.total_steps - start_steps)
             if remaining is not None and remaining <= 0:
                 break
-            results.append(self.run_episode(max_steps=remaining))
-            if self._should_stop is not None and self._should_stop():
+            result = self.run_episode(max_steps=remaining, on_step=on_step, should_stop=should_stop)
+            results.append(result)
+            if on_episode is not None:
+                on_episode(result)
+            if should_stop is not None and should_stop():
                 break
         return results
 
 
 def evaluate(environment: dm_env.Environment, actor: Actor, num_episodes: int) -> np.ndarray:
-    """Returns of `num_episodes` episodes without learning."""
+    """Returns of `num_episodes` whole episodes of `actor`, without learning."""
     loop = EnvironmentLoop(environment, actor, should_update=False)
     return np.array([loop.run_episode()["episode_return"] for _ in range(num_episodes)])

@@ -13,7 +13,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # As the authors' code (and pytorch-soft-actor-critic).
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # The clamp of the authors' code (and pytorch-soft-actor-critic).
+TANH_LOG_STD_MIN = -5.0  # The tanh bound's floor, as pytorch_sac's [-5, 2]: log-std starts near -1.5.
 _HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 _LOG2 = math.log(2.0)
 
@@ -51,27 +52,49 @@ class PolicyOutput(NamedTuple):
       action: `tanh(u)`, shape `[num_samples, batch, action_dim]`.
       log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`
         (None when not asked for).
-      log_std: the pre-tanh Gaussian's log-std, clamped, `[batch, action_dim]` (for its
+      log_std: the pre-tanh Gaussian's log-std, bounded, `[batch, action_dim]` (for its
         closed-form entropy, `gaussian_entropy(log_std)`).
+      mean: the pre-tanh Gaussian's mean `mu`, `[batch, action_dim]`.
+      pre_tanh: the reparameterised sample `u = mu + sigma eps`, `[num_samples, batch, action_dim]`.
     """
 
     action: torch.Tensor
-    log_prob: torch.Tensor
+    log_prob: torch.Tensor | None
     log_std: torch.Tensor
+    mean: torch.Tensor
+    pre_tanh: torch.Tensor
+
+
+def gaussian_log_prob(u: torch.Tensor, mean: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
+    """`sum log N(u; mu, sigma)` over the last axis."""
+    return (-0.5 * ((u - mean) / log_std.exp()).square() - log_std - _HALF_LOG_2PI).sum(-1)
+
+
+def tanh_log_det(u: torch.Tensor) -> torch.Tensor:
+    """`sum log(1 - tanh(u)^2)` over the last axis, in its exact, stable form."""
+    return (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
 
 
 class TanhGaussianPolicy(nn.Module):
     """A Gaussian with state-dependent mean and log-std, squashed by tanh into [-1, 1]."""
 
-    def __init__(self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256)):
+    def __init__(
+        self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256), log_std_bound: str = "clamp"
+    ):
         super().__init__()
+        if log_std_bound not in ("clamp", "tanh"):
+            raise ValueError(f"log_std_bound must be 'clamp' or 'tanh', got {log_std_bound!r}.")
         self.action_dim = action_dim
+        self.log_std_bound = log_std_bound
         self.net = mlp([obs_dim, *hidden, 2 * action_dim])
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """`(mu, log_std)` of the pre-tanh Gaussian."""
+        """`(mu, log_std)` of the pre-tanh Gaussian, log-std bounded above by LOG_STD_MAX."""
         mu, log_std = self.net(obs).chunk(2, dim=-1)
-        return mu, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        if self.log_std_bound == "tanh":  # Smooth: the gradient never vanishes at the bound.
+            half = 0.5 * (LOG_STD_MAX - TANH_LOG_STD_MIN)
+            return mu, TANH_LOG_STD_MIN + half * (torch.tanh(log_std) + 1.0)
+        return mu, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)  # The authors': zero gradient outside.
 
     def forward(self, obs: torch.Tensor, num_samples: int = 1, with_log_prob: bool = True) -> PolicyOutput:
         """Reparameterised samples `a = tanh(mu + sigma * eps)` with their log-densities.
@@ -85,9 +108,8 @@ class TanhGaussianPolicy(nn.Module):
         log_prob = None
         if with_log_prob:
             # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
-            log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1)
-            log_prob = log_prob - (2.0 * (_LOG2 - u - F.softplus(-2.0 * u))).sum(-1)
-        return PolicyOutput(torch.tanh(u), log_prob, log_std)
+            log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1) - tanh_log_det(u)
+        return PolicyOutput(torch.tanh(u), log_prob, log_std, mu, u)
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:

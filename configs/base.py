@@ -1,47 +1,81 @@
-"""The fields every training config has, with their defaults.
+"""The fields every training config has, with their defaults, and the presets.
 
-A task config calls `make(env=..., name=...)` and changes what differs. The
-agent sub-config holds the union of SSPG's and SAC's fields; `alpha`,
-`tune_alpha` and `target_entropy` left at None take the chosen agent's own
-default (SSPG: alpha 0.2 fixed; SAC: alpha learned from 1.0 toward -|A|).
+A task config calls `make(env=..., name=..., variant=...)` and changes what differs.
+The run's own fields are defined here; the agent sub-config is built from the agent
+registry (`agents/registry.py`): every registered agent's fields, left None, which
+means "the chosen agent's default" (each agent's config class is the one place its
+fields and defaults live). So `--config.agent.<field>` works for any registered
+agent's field, and `agent.name` picks the agent: `configs/walker.py:sac`.
+
+Variants (the config parameter): an agent name (`sspg`, `sac`, ...) or a preset:
+  official: SSPG exactly as the authors' code sets it (`ResearchSharedCode/
+    Generalized-Maximum-Entropy-RL` at e0dc8af: main.py, sspg.py, model.py).
+  paper: SSPG as the paper reads: section 6.1's closed-form entropy, eq. 14
+    reparameterised, eq. 15 in the critic; N is not given in its text, so N = 1.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
 from ml_collections import config_dict
 
-from agents.sac import SACConfig
-from agents.sspg import SSPGConfig
+from agents import registry
 
-# Fields whose default depends on the agent: None means "the agent's default".
-AGENT_DEPENDENT = ("alpha", "tune_alpha", "target_entropy")
-SSPG_ONLY = tuple(
-    sorted({f.name for f in dataclasses.fields(SSPGConfig)} - {f.name for f in dataclasses.fields(SACConfig)})
-)
+# Every field the authors' code sets, as it sets it (written down by hand from their files).
+OFFICIAL = {
+    "start_steps": 10_000,  # main.py --start_steps
+    "agent.name": "sspg",
+    "agent.entropy_estimator": "gaussian",  # model.py entropy_batch: the pre-tanh Gaussian's.
+    "agent.actor_gradient": "authors_code",  # sspg.py: -alpha H(s') - log_pi * min_q.data
+    "agent.entropy_in_critic_target": True,  # sspg.py: next_q_value includes alpha * next_entropy
+    "agent.mask_entropy_at_termination": False,  # ... outside the mask
+    "agent.num_action_samples": 1,  # one policy.sample(next_state_batch)
+    "agent.log_std_bound": "clamp",  # model.py: clamp(-20, 2)
+    "agent.hidden": (256, 256),  # --hidden_size 256, two layers
+    "agent.actor_lr": 3e-4,  # --lr for every optimizer
+    "agent.critic_lr": 3e-4,
+    "agent.batch_size": 256,
+    "agent.gamma": 0.99,
+    "agent.tau": 0.005,  # soft_update every update (--target_update_interval 1)
+    "agent.alpha": 0.2,  # --alpha; 0.1 for Humanoid (HUMANOID_SSPG_ALPHA)
+    "agent.tune_alpha": False,  # --automatic_entropy_tuning False
+    "agent.replay_size": 1_000_000,
+    "agent.min_replay": 257,  # updates once len(memory) > batch_size
+    "agent.updates_per_step": 1.0,
+    "agent.n_step": 1,
+}
+HUMANOID_SSPG_ALPHA = 0.1  # The authors' Humanoid setting, which the humanoid configs give every SSPG variant.
+PAPER = {
+    "agent.name": "sspg",
+    "agent.entropy_estimator": "gaussian",  # section 6.1: 1/2 ln det(2 pi e Sigma)
+    "agent.actor_gradient": "reparameterized",  # eq. 14
+    "agent.entropy_in_critic_target": True,  # eq. 15
+    "agent.mask_entropy_at_termination": False,  # eq. 7 shapes every transition's reward
+    "agent.num_action_samples": 1,  # N: not given in the paper's text
+}
+PRESETS = {"official": OFFICIAL, "paper": PAPER}
 
 
 def agent_config(name: str = "sspg") -> config_dict.ConfigDict:
-    """The agent sub-config: SSPG's fields and defaults, agent-dependent ones as placeholders."""
-    values = dataclasses.asdict(SSPGConfig())
-    values["name"] = name
-    for key in AGENT_DEPENDENT:
-        values[key] = config_dict.placeholder({"alpha": float, "tune_alpha": bool, "target_entropy": float}[key])
+    """The agent sub-config: `name`, and every registered agent's fields as typed placeholders."""
+    registry.config_class(name)  # A bad name fails here, with the list of agents.
+    values = {"name": name}
+    for field, kind in registry.all_fields().items():
+        values[field] = config_dict.placeholder(kind)
     return config_dict.ConfigDict(values)
 
 
-def make(env: str, name: str, agent: str = "sspg", num_steps: int = 1_000_000) -> config_dict.ConfigDict:
-    """A locked config for training `agent` on `env`.
+def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000) -> config_dict.ConfigDict:
+    """A locked config for training on `env`.
 
     Args:
       env: a task name, e.g. `dmc:walker-walk` (see `python -m environments --list`).
       name: the config's name, used in the default workdir.
-      agent: `sspg` or `sac`.
+      variant: an agent name (`sspg`, `sac`) or a preset (`official`, `paper`); empty is `sspg`.
       num_steps: environment steps to train for.
     """
+    variant = variant or "sspg"
     config = config_dict.ConfigDict()
-    config.name = name
+    config.name = name if variant in ("sspg", "") else f"{name}-{variant}"
     config.env = env
     config.seed = 0
     config.num_steps = num_steps
@@ -58,6 +92,19 @@ def make(env: str, name: str, agent: str = "sspg", num_steps: int = 1_000_000) -
     config.device = "cpu"
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
     config.progress = True  # A progress bar when stderr is a terminal.
-    config.agent = agent_config(agent)
+    config.preset = variant if variant in PRESETS else ""  # Which preset set the agent's fields (a label).
+    config.agent = agent_config(variant if variant not in PRESETS else "sspg")
+    if variant in PRESETS:
+        apply(config, PRESETS[variant])
     config.lock()
     return config
+
+
+def apply(config: config_dict.ConfigDict, values: dict) -> None:
+    """Sets dotted fields (`agent.alpha`) of `config`."""
+    for key, value in values.items():
+        *parents, leaf = key.split(".")
+        target = config
+        for part in parents:
+            target = target[part]
+        target[leaf] = value

@@ -1,10 +1,11 @@
-"""Trains on `dmc:humanoid-run`: `python launch/run.py --config=configs/humanoid.py[:sac]`."""
+"""Trains on `dmc:humanoid-run`: `python launch/run.py --config=configs/humanoid.py[:sac|:official|:paper]`."""
 
 from configs import base
 
 
-def get_config(agent: str = "sspg"):
-    """The config; the optional parameter picks the agent (`sspg` or `sac`)."""
-    agent = agent or "sspg"
-    config = base.make(env="dmc:humanoid-run", name="humanoid", agent=agent)
+def get_config(variant: str = "sspg"):
+    """The config; the optional parameter is an agent (`sspg`, `sac`) or a preset (`official`, `paper`)."""
+    config = base.make(env="dmc:humanoid-run", name="humanoid", variant=variant)
+    if config.agent.name == "sspg":
+        config.agent.alpha = base.HUMANOID_SSPG_ALPHA
     return config

@@ -6,9 +6,9 @@ Short episodes and small networks, so a whole run takes seconds on a CPU.
 from configs import base
 
 
-def get_config(agent: str = "sspg"):
-    agent = agent or "sspg"
-    config = base.make(env="dmc:cartpole-swingup", name="smoke", agent=agent, num_steps=600)
+def get_config(variant: str = "sspg"):
+    """The config; the optional parameter is an agent (`sspg`, `sac`) or a preset (`official`, `paper`)."""
+    config = base.make(env="dmc:cartpole-swingup", name="smoke", variant=variant, num_steps=600)
     config.time_limit = 50
     config.start_steps = 100
     config.eval_every = 200

@@ -1,10 +1,9 @@
-"""Trains on `dmc:walker-walk`: `python launch/run.py --config=configs/walker.py[:sac]`."""
+"""Trains on `dmc:walker-walk`: `python launch/run.py --config=configs/walker.py[:sac|:official|:paper]`."""
 
 from configs import base
 
 
-def get_config(agent: str = "sspg"):
-    """The config; the optional parameter picks the agent (`sspg` or `sac`)."""
-    agent = agent or "sspg"
-    config = base.make(env="dmc:walker-walk", name="walker", agent=agent)
+def get_config(variant: str = "sspg"):
+    """The config; the optional parameter is an agent (`sspg`, `sac`) or a preset (`official`, `paper`)."""
+    config = base.make(env="dmc:walker-walk", name="walker", variant=variant)
     return config

@@ -43,7 +43,6 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         high = np.asarray(action_maximum, np.float64)
         self._action_scale = (high - low) / 2.0
         self._action_offset = (high + low) / 2.0
-        self.action_minimum, self.action_maximum = low, high
         self._unit_bounds = bool(np.all(low == -1.0) and np.all(high == 1.0))
         self._obs_spec = specs.Array((observation_size,), np.float32, "observation")
         self._act_spec = specs.BoundedArray(low.shape, np.float32, -1.0, 1.0, "action")
@@ -66,6 +65,49 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
     @abc.abstractmethod
     def render(self, height: int = 480, width: int = 640, camera: int | str | None = None) -> np.ndarray:
         """An RGB frame `(height, width, 3)` uint8 of the current state, off-screen."""
+
+    @abc.abstractmethod
+    def _camera_model(self):
+        """The `mujoco.MjModel` whose cameras `render` can use."""
+
+    def _max_frame_size(self) -> tuple[int, int]:
+        """The largest `(height, width)` `render` accepts (the model's off-screen buffer)."""
+        vis = self._camera_model().vis.global_
+        return vis.offheight, vis.offwidth
+
+    def check_render(self, height: int, width: int, camera: int | str | None) -> int | str | None:
+        """Refuses a frame size or camera `render` cannot use; returns the camera as `render` takes it.
+
+        Args:
+          height, width: even positive pixel counts within the off-screen buffer.
+          camera: a camera name or id of the model, -1 for the free camera, None for the default;
+            a string of digits (from a command line) is read as an id.
+
+        Raises:
+          ValueError: naming what is wrong and what would work.
+        """
+        max_h, max_w = self._max_frame_size()
+        if not (0 < height <= max_h and 0 < width <= max_w) or height % 2 or width % 2:
+            raise ValueError(
+                f"{self.name}: frame size {width}x{height} is not possible: width and height must be even, "
+                f"positive and at most {max_w}x{max_h} (the model's off-screen buffer)."
+            )
+        if camera is None:
+            return None
+        import mujoco
+
+        model = self._camera_model()
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) or str(i) for i in range(model.ncam)]
+        listed = ", ".join(f"{i} ({n})" for i, n in enumerate(names)) or "none besides -1"
+        if isinstance(camera, str) and camera.lstrip("-").isdigit():
+            camera = int(camera)
+        if isinstance(camera, int):
+            if -1 <= camera < model.ncam:
+                return camera
+            raise ValueError(f"{self.name}: no camera {camera}; its cameras are -1 (free), {listed}.")
+        if camera in names:
+            return camera
+        raise ValueError(f"{self.name}: no camera named {camera!r}; its cameras are -1 (free), {listed}.")
 
     @property
     @abc.abstractmethod

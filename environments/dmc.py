@@ -105,6 +105,9 @@ class DMCEnvironment(TaskEnvironment):
         # Camera 0 is the tracking camera in the suite's models.
         return self._env.physics.render(height=height, width=width, camera_id=0 if camera is None else camera)
 
+    def _camera_model(self):
+        return self._env.physics.model.ptr
+
     @property
     def frame_rate(self) -> float:
         return 1.0 / (self._env.control_timestep() * self._action_repeat)

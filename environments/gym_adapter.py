@@ -36,6 +36,9 @@ def listed_ids() -> tuple[str, ...]:
     return tuple(sorted(env_id for _, env_id in newest.values()))
 
 
+MAX_FRAME_SIZE = 4096  # Pixels per side; the off-screen buffer is grown to the frame up to this.
+
+
 class GymEnvironment(TaskEnvironment):
     """A Gymnasium environment behind the project's dm_env contract."""
 
@@ -101,6 +104,15 @@ class GymEnvironment(TaskEnvironment):
                 base.model, base.data, base.mujoco_renderer.default_cam_config, width, height, **kwargs
             )
         return self._renderers[key].render("rgb_array")
+
+    def _camera_model(self):
+        base = self._env.unwrapped
+        if not hasattr(base, "model"):
+            raise ValueError(f"{self.name}: off-screen rendering needs a MuJoCo environment.")
+        return base.model
+
+    def _max_frame_size(self) -> tuple[int, int]:
+        return MAX_FRAME_SIZE, MAX_FRAME_SIZE  # `render` grows the model's buffer to the frame.
 
     @property
     def frame_rate(self) -> float:

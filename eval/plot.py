@@ -11,13 +11,15 @@ evaluation steps all seeds share.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import sys
 from collections import defaultdict
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from launch.loggers import read_rows  # noqa: E402
 
 
 class RunError(ValueError):
@@ -41,19 +43,24 @@ def find_runs(paths: list[str]) -> list[str]:
     return runs
 
 
+def agent_label(config: dict) -> str:
+    """`sspg`, `sac`, or `sspg:official` for a run a preset configured."""
+    preset = config.get("preset") or ""
+    return config["agent"]["name"] + (f":{preset}" if preset else "")
+
+
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
     """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files."""
     groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
     for run in runs:
         with open(os.path.join(run, "config.json")) as f:
             config = json.load(f)
-        with open(os.path.join(run, "metrics", "eval.csv"), newline="") as f:
-            rows = list(csv.DictReader(f))
+        _, rows = read_rows(os.path.join(run, "metrics", "eval.csv"))
         if not rows:
             continue
         steps = np.array([int(float(r["step"])) for r in rows])
         returns = np.array([float(r["eval_return_mean"]) for r in rows])
-        groups[(config["env"], config["agent"]["name"])].append(
+        groups[(config["env"], agent_label(config))].append(
             {"seed": config["seed"], "steps": steps, "returns": returns}
         )
     return dict(groups)

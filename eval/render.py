@@ -17,26 +17,18 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from environments import rendering  # noqa: E402
 
 
-def load_policy(ckpt: str, device: str = "cpu"):
-    """`(policy, config, checkpoint path)` rebuilt from a checkpoint and its saved config."""
-    import torch
+class RenderError(ValueError):
+    """Input render.py cannot turn into a video; the message says what would work."""
 
-    from agents.networks import TanhGaussianPolicy
+
+def load_actor(state: dict, env, device: str = "cpu"):
+    """The deterministic actor a loaded checkpoint holds, for `env`."""
+    import agents
+    from agents import registry
     from launch import checkpoints
 
-    path = checkpoints.resolve(ckpt)
-    try:
-        # mmap: only the policy's bytes are read, not the replay buffer's.
-        state = torch.load(path, map_location=device, weights_only=True, mmap=True)
-        config = checkpoints.saved_config(state)
-        weights = state["agent"]["learner"]["policy"]
-    except Exception as error:  # noqa: BLE001 - any failure means this file is unusable.
-        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise checkpoints.CheckpointError(f"Checkpoint {path} is corrupt or not a checkpoint ({reason}).") from None
-    out_dim, hidden = weights["net.0.weight"].shape[1], config["agent"]["hidden"]
-    policy = TanhGaussianPolicy(out_dim, weights[f"net.{2 * len(hidden)}.weight"].shape[0] // 2, tuple(hidden))
-    policy.load_state_dict(weights)
-    return policy.eval(), config, path
+    config = registry.resolve(checkpoints.saved_config(state)["agent"])
+    return agents.evaluation_actor(config, env, state["agent"], device=device)
 
 
 def default_output(path: str, seed: int) -> str:
@@ -47,40 +39,54 @@ def default_output(path: str, seed: int) -> str:
     return os.path.join(folder, "videos", f"{stem}-seed{seed}.mp4")
 
 
-def main(argv: list[str] | None = None) -> int:
+def _args(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ckpt", required=True, help="checkpoint file, checkpoints/ folder or run workdir")
-    parser.add_argument("--episodes", type=int, default=1)
+    parser.add_argument("--episodes", type=int, default=1, help="episodes in the video (>= 1)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", help="the .mp4 to write (default: <workdir>/videos/<ckpt>-seed<seed>.mp4)")
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
-    parser.add_argument("--camera", help="camera id or name (default: the task's tracking camera)")
+    parser.add_argument("--camera", help="camera id or name; -1 is the free camera (default: the task's own)")
     parser.add_argument("--max-steps", type=int, help="cut each episode after this many steps")
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.max_steps is not None and args.max_steps < 1:
+        parser.error(f"--max-steps must be >= 1, got {args.max_steps}")
+    if args.width <= 0 or args.height <= 0 or args.width % 2 or args.height % 2:
+        parser.error(f"--width and --height must be even and positive (H.264), got {args.width}x{args.height}")
+    return args
 
-    from launch import checkpoints
 
+def main(argv: list[str] | None = None) -> int:
+    args = _args(argv)
+    from launch import checkpoints, video
+
+    env = None
     try:
-        policy, config, path = load_policy(args.ckpt)
+        # mmap: only the policy's bytes are read, not the replay buffer's.
+        state = checkpoints.load(args.ckpt, map_location="cpu", mmap=True)
+        config, path = checkpoints.saved_config(state), state["path"]
         out = args.out or default_output(path, args.seed)
-        from launch import video
-
         video.check_writable(out)
         backend = rendering.probe_backend()
-    except (checkpoints.CheckpointError, OSError, RuntimeError) as error:
+        import environments
+
+        try:
+            env = environments.make(
+                config["env"], seed=args.seed, action_repeat=config["action_repeat"], time_limit=config["time_limit"]
+            )
+        except ValueError as error:
+            raise RenderError(f"the checkpoint's task cannot be made here: {error}") from None
+        camera = env.check_render(args.height, args.width, args.camera)
+        actor = load_actor(state, env)
+    except (checkpoints.CheckpointError, RenderError, OSError, RuntimeError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
+        if env is not None:
+            env.close()
         return 2
     print(f"Rendering with MUJOCO_GL={backend}", flush=True)
-
-    import environments
-    from agents.actors import FeedForwardActor
-
-    env = environments.make(
-        config["env"], seed=args.seed, action_repeat=config["action_repeat"], time_limit=config["time_limit"]
-    )
-    camera = int(args.camera) if args.camera and args.camera.isdigit() else args.camera
-    actor = FeedForwardActor(policy, deterministic=True)
     episodes = video.record(
         env,
         actor,

@@ -9,9 +9,13 @@ nothing is unpickled.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
+import pickle
 import re
+import stat
 from typing import Any
 
 import torch
@@ -21,7 +25,7 @@ LATEST = "latest"
 
 
 class CheckpointError(ValueError):
-    """A checkpoint that cannot be used: missing, corrupt, or from another run."""
+    """A checkpoint that cannot be used or written: missing, corrupt, unsafe, from another run, a full disk."""
 
 
 def checkpoint_dir(workdir: str) -> str:
@@ -37,23 +41,56 @@ def list_checkpoints(directory: str) -> list[str]:
 
 
 def save(directory: str, step: int, state: dict[str, Any], keep: int = 2) -> str:
-    """Writes `state` as `ckpt-<step>.pt`, points `latest` at it, keeps the newest `keep`."""
-    os.makedirs(directory, exist_ok=True)
+    """Writes `state` as `ckpt-<step>.pt`, points `latest` at it, keeps the newest `keep`.
+
+    Raises:
+      CheckpointError: the file could not be written (a full disk, say); the previous
+        checkpoints and `latest` are untouched and no temporary file is left.
+    """
     path = os.path.join(directory, f"ckpt-{step}.pt")
     tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        torch.save(state, f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    link_tmp = os.path.join(directory, f".{LATEST}.tmp")
-    if os.path.lexists(link_tmp):
-        os.remove(link_tmp)
-    os.symlink(os.path.basename(path), link_tmp)
-    os.replace(link_tmp, os.path.join(directory, LATEST))
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with open(tmp, "wb") as f:
+            torch.save(state, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+        link_tmp = os.path.join(directory, f".{LATEST}.tmp")
+        if os.path.lexists(link_tmp):
+            os.remove(link_tmp)
+        os.symlink(os.path.basename(path), link_tmp)
+        os.replace(link_tmp, os.path.join(directory, LATEST))
+    except (OSError, RuntimeError) as error:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise CheckpointError(f"Could not write checkpoint {path}: {_reason(error)}.") from None
     for old in list_checkpoints(directory)[:-keep] if keep > 0 else []:
         os.remove(old)
     return path
+
+
+def remove_stale(directory: str) -> list[str]:
+    """Removes temporary files a killed writer left in `directory`; returns their paths."""
+    if not os.path.isdir(directory):
+        return []
+    stale = [os.path.join(directory, n) for n in os.listdir(directory) if n.endswith(".tmp")]
+    for path in stale:
+        os.remove(path)
+    return stale
+
+
+def _reason(error: BaseException) -> str:
+    """`no space left on device` for ENOSPC however torch wraps it, else the first line of the error."""
+    chain = error
+    while chain is not None:
+        if isinstance(chain, OSError) and chain.errno == errno.ENOSPC:
+            return "no space left on device"
+        chain = chain.__cause__ or chain.__context__
+    text = str(error)
+    if "unexpected pos" in text or "No space left" in text:
+        return "no space left on device"
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def resolve(path: str) -> str:
@@ -77,31 +114,50 @@ def resolve(path: str) -> str:
         return found[-1]
     if not os.path.exists(path):
         raise CheckpointError(f"Checkpoint {path} does not exist.")
+    if not stat.S_ISREG(os.stat(path).st_mode):
+        raise CheckpointError(f"Checkpoint {path} is not a regular file: give a checkpoint file or a run's workdir.")
     return os.path.realpath(path)
 
 
-def load(path: str, map_location="cpu") -> dict[str, Any]:
+def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
     """Loads a checkpoint without unpickling; a corrupt one names itself and the one before it.
 
+    Args:
+      path: a checkpoint file, a `checkpoints/` folder or a run's workdir.
+      map_location: where tensors go.
+      mmap: map the file instead of reading it (only what is used is read: a policy,
+        not the replay).
+
     Raises:
-      CheckpointError: the file is missing, truncated or not a checkpoint.
+      CheckpointError: the file is missing, truncated, holds objects other than tensors
+        and plain values, or is not a checkpoint.
     """
     path = resolve(path)
     try:
-        state = torch.load(path, map_location=map_location, weights_only=True)
+        state = torch.load(path, map_location=map_location, weights_only=True, mmap=mmap)
         if not isinstance(state, dict) or "config" not in state or "agent" not in state:
             raise ValueError("it lacks the 'config' and 'agent' entries of a checkpoint")
-    except Exception as error:  # noqa: BLE001 - every failure here means one thing: unusable file.
-        earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and _step(p) < _step(path)]
-        offer = (
-            f" The previous complete checkpoint is {earlier[-1]}: delete {path} to resume from it."
-            if earlier
-            else " There is no earlier checkpoint in that folder."
-        )
-        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise CheckpointError(f"Checkpoint {path} is corrupt or truncated ({reason}).{offer}") from None
+        saved_config(state)
+    except pickle.UnpicklingError as error:
+        if "weights_only" not in str(error).lower() and "weights only" not in str(error).lower():
+            raise CheckpointError(
+                f"Checkpoint {path} is corrupt or truncated ({_reason(error)}).{_offer(path)}"
+            ) from None
+        raise CheckpointError(
+            f"Checkpoint {path} holds objects other than tensors and plain values, so it will not be loaded "
+            f"(loading it could run code).{_offer(path)}"
+        ) from None
+    except Exception as error:  # noqa: BLE001 - every other failure here means one thing: unusable file.
+        raise CheckpointError(f"Checkpoint {path} is corrupt or truncated ({_reason(error)}).{_offer(path)}") from None
     state["path"] = path
     return state
+
+
+def _offer(path: str) -> str:
+    earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and _step(p) < _step(path)]
+    if earlier:
+        return f" The previous complete checkpoint is {earlier[-1]}: delete {path} to resume from it."
+    return " There is no earlier checkpoint in that folder."
 
 
 def _step(path: str) -> int:
@@ -111,4 +167,7 @@ def _step(path: str) -> int:
 
 def saved_config(state: dict[str, Any]) -> dict[str, Any]:
     """The resolved config a checkpoint was written with, as a dict."""
-    return json.loads(state["config"])
+    config = json.loads(state["config"])
+    if not isinstance(config, dict) or "agent" not in config or "env" not in config:
+        raise ValueError("its saved config lacks 'env' and 'agent'")
+    return config

@@ -1,6 +1,6 @@
 """Trains an agent: `python launch/run.py --config=configs/walker.py [--config.seed=3 ...]`.
 
-Only flag parsing lives here; the work is `launch.train.train(config)`.
+Only flag parsing and error reporting live here; the work is `launch.train.train(config)`.
 """
 
 import os
@@ -21,12 +21,11 @@ def main(argv):
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)  # dm_control's INFO lines are noise here.
-    from launch import checkpoints
-    from launch.train import ConfigError, train
+    from launch.train import USER_ERRORS, train
 
     try:
         summary = train(_CONFIG.value)
-    except (ConfigError, checkpoints.CheckpointError) as error:
+    except USER_ERRORS as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     last = summary["last_eval"]
@@ -36,18 +35,29 @@ def main(argv):
 
 
 def _parse_flags(argv):
-    """absl's parser, with a bad override reported in one line instead of a traceback."""
+    """absl's parser, with a bad override or config file reported in one line instead of a traceback."""
+    config_arg = next((a.split("=", 1)[1] for a in argv[1:] if a.startswith("--config=")), None)
+    if config_arg is not None:
+        path = config_arg.split(":", 1)[0]
+        if not os.path.isfile(path):
+            _fail(f"config file {path} does not exist (e.g. --config=configs/walker.py)")
     try:
         return flags.FLAGS(argv)
     except flags.Error as error:
         message = str(error)
-    except (AttributeError, KeyError, TypeError, ValueError) as error:
+    except SyntaxError as error:
+        message = f"config file {error.filename} has a syntax error at line {error.lineno}: {error.msg}"
+    except (AttributeError, KeyError, TypeError, ValueError, NameError, ImportError) as error:
         message = str(error.args[0] if error.args else error)
         if isinstance(error, (AttributeError, KeyError)):
             message = f"no such config field: {message}"
     message = " ".join(message.replace("\\n", " ").replace("\\'", "'").replace("\n", " ").split())
     overrides = [a.split("=")[0] for a in argv[1:] if a.startswith("--config.")]
-    print(f"error: bad config override ({', '.join(overrides) or 'config'}): {message}", file=sys.stderr)
+    _fail(f"bad config ({', '.join(overrides) or config_arg or 'config'}): {message}")
+
+
+def _fail(message: str):
+    print(f"error: {message}", file=sys.stderr)
     sys.exit(2)
 
 

@@ -13,7 +13,6 @@ import torch
 
 from configs import smoke
 from launch import checkpoints
-from launch.metrics import EVAL_COLUMNS, TRAIN_COLUMNS
 from launch.train import ConfigError, train
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -55,7 +54,10 @@ def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
     assert saved["env"] == env and saved["agent"]["name"] == agent and saved["agent"]["alpha"] is not None
     train_rows = _rows(os.path.join(workdir, "metrics", "train.csv"))
     eval_rows = _rows(os.path.join(workdir, "metrics", "eval.csv"))
-    assert tuple(train_rows[0]) == TRAIN_COLUMNS and tuple(eval_rows[0]) == EVAL_COLUMNS
+    learner_metrics = {"critic_loss", "actor_loss", "entropy", "alpha", "q", "log_std", "log_std_at_max"}
+    assert {"step", "episode", "episode_return", "episode_length", "steps_per_second", "wall_time"} <= set(train_rows[0])
+    assert learner_metrics <= set(train_rows[0])  # Whatever the learner reports, with no list to edit.
+    assert list(eval_rows[0]) == ["step", "eval_return_mean", "eval_return_std", "eval_episodes", "wall_time"]
     assert int(train_rows[-1]["step"]) == 300
     assert [int(r["step"]) for r in eval_rows] == [200, 300]
     assert float(train_rows[-1]["critic_loss"]) >= 0
@@ -138,7 +140,7 @@ BAD_CONFIGS = [
     ({"agent.name": "ppo"}, "Unknown agent.name"),
     ({"env": "dmc:walker-wlak"}, "dmc:walker-walk"),
     ({"env": "walker-walk"}, "family prefix"),
-    ({"agent.name": "sac", "agent.num_action_samples": 4}, "SSPG setting"),
+    ({"agent.name": "sac", "agent.num_action_samples": 4}, "a field of sspg"),
 ]
 
 

@@ -82,10 +82,9 @@ def test_random_actions_during_start_steps_then_the_policy():
 
 def test_deterministic_actor_uses_the_mean_action():
     policy = TanhGaussianPolicy(3, 2, (8,))
-    actor = FeedForwardActor(policy)
+    actor, evaluator = FeedForwardActor(policy), FeedForwardActor(policy, deterministic=True)
     obs = np.ones(3, np.float32)
-    with actor.eval_mode():
-        a, b = actor.select_action(obs), actor.select_action(obs)
+    a, b = evaluator.select_action(obs), evaluator.select_action(obs)
     mu, _ = policy.distribution(torch.from_numpy(obs))
     np.testing.assert_array_equal(a, b)
     np.testing.assert_allclose(a, torch.tanh(mu).detach().numpy(), rtol=1e-6)
@@ -109,7 +108,7 @@ def test_smoke_run_on_a_real_task_has_finite_losses(name):
     agents.EnvironmentLoop(env, agent).run(num_steps=200)
     assert agent.learner.num_updates == 200 - 32 + 1
     assert agent.metrics and all(np.isfinite(float(v)) for v in agent.metrics.values())
-    returns = agents.evaluate(env, FeedForwardActor(agent.learner.policy, deterministic=True), 1)
+    returns = agents.evaluate(env, agent.evaluation_actor(), 1)
     assert np.isfinite(returns).all()
 
 
@@ -130,10 +129,12 @@ def test_bad_agent_configs_are_refused(config, fragment):
 def test_loop_calls_the_step_hook_and_stops_when_asked():
     agent, _ = _agent()
     seen = []
-    loop = EnvironmentLoop(
-        FakeEnvironment(episode_length=5), agent, on_step=seen.append, should_stop=lambda: len(seen) >= 7
+    episodes = []
+    loop = EnvironmentLoop(FakeEnvironment(episode_length=5), agent)
+    results = loop.run(
+        num_episodes=10, on_step=seen.append, on_episode=episodes.append, should_stop=lambda: len(seen) >= 7
     )
-    results = loop.run(num_episodes=10)
+    assert episodes == results
     assert seen == list(range(1, 8))
     assert [r["episode_length"] for r in results] == [5, 2]
     assert [r["complete"] for r in results] == [True, False]

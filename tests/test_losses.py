@@ -12,9 +12,11 @@ import torch
 
 from agents.networks import TanhGaussianPolicy, TwinCritic, gaussian_entropy
 from agents.replay import Batch, ReplayBuffer
+from agents.sac.config import SACConfig
 from agents.sac.learner import SACLearner
-from agents.sac.learner import critic_target as sac_critic_target
+from agents.sac.losses import critic_target as sac_critic_target
 from agents.sspg import losses
+from agents.sspg.config import SSPGConfig
 from agents.sspg.learner import SSPGLearner
 
 GAMMA, ALPHA = 0.99, 0.2
@@ -158,10 +160,12 @@ def test_actor_gradient_contains_exactly_alpha_grad_next_entropy():
     pi = policy(torch.cat([obs, next_obs]), num_samples=3)
     q = critic(obs.expand(3, -1, -1), pi.action[:, :8]).min(0).values
     next_entropy = gaussian_entropy(pi.log_std[8:])
-    for gradient in ("reparameterized", "likelihood_ratio"):
-        args = dict(actor_gradient=gradient)
-        with_h = _policy_grads(policy, losses.actor_loss(q, pi.log_prob[:, :8], next_entropy, alpha=ALPHA, **args))
-        without = _policy_grads(policy, losses.actor_loss(q, pi.log_prob[:, :8], next_entropy, alpha=0.0, **args))
+    here = pi._replace(action=pi.action[:, :8], log_prob=pi.log_prob[:, :8], log_std=pi.log_std[:8])
+    here = here._replace(mean=pi.mean[:8], pre_tanh=pi.pre_tanh[:, :8])
+    for gradient in SSPGConfig.ACTOR_GRADIENTS:
+        q_term = losses.actor_q_term(q, here, gradient)
+        with_h = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=ALPHA))
+        without = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=0.0))
         grad_h = _policy_grads(policy, next_entropy.mean())
         for a, b, h in zip(with_h, without, grad_h):
             # Minimising -(... + alpha H): the loss gradient moves by -alpha * grad H(s').
@@ -169,10 +173,17 @@ def test_actor_gradient_contains_exactly_alpha_grad_next_entropy():
         assert any(h.abs().sum() > 0 for h in grad_h)
 
 
-def _learner(cls, **kwargs):
+CONFIGS = {SSPGLearner: SSPGConfig, SACLearner: SACConfig}
+
+
+def _learner(cls, frozen_critic=False, **kwargs):
+    """A small learner; `frozen_critic` makes its critic step a no-op (learning rate 0)."""
     torch.manual_seed(0)
     replay = ReplayBuffer(64, 4, 2)
-    return cls(4, 2, replay, hidden=(16, 16), batch_size=8, **kwargs)
+    learner = cls(4, 2, replay, CONFIGS[cls](hidden=(16, 16), batch_size=8, **kwargs))
+    if frozen_critic:
+        learner.critic_optimizer.param_groups[0]["lr"] = 0.0
+    return learner
 
 
 def _batch(terminal_all=False):
@@ -190,7 +201,7 @@ def _batch(terminal_all=False):
 def test_sspg_actor_uses_the_entropy_of_the_next_state():
     # With a zero last critic layer and no critic learning, Q has no gradient: the policy's
     # whole gradient is -alpha * grad mean H(.|s'), at the *next* states of the batch.
-    learner = _learner(SSPGLearner, critic_lr=0.0, entropy_estimator="gaussian")
+    learner = _learner(SSPGLearner, frozen_critic=True, entropy_estimator="gaussian")
     with torch.no_grad():
         learner.critic.weights[-1].zero_()
     batch = _batch()
@@ -206,8 +217,8 @@ def test_sspg_actor_uses_the_entropy_of_the_next_state():
 def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
     # As above, with the default estimator: the policy's whole gradient is that of
     # -alpha * mean_B[-(1/N) sum_i log pi(a_i|s')], with the same noise as the update.
-    learner = _learner(SSPGLearner, critic_lr=0.0, num_action_samples=3)
-    assert learner.entropy_estimator == "sample"
+    learner = _learner(SSPGLearner, frozen_critic=True, num_action_samples=3)
+    assert learner.config.entropy_estimator == "sample"
     with torch.no_grad():
         learner.critic.weights[-1].zero_()
     batch = _batch()
@@ -226,7 +237,7 @@ def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
 
 
 def test_sspg_entropy_mask_reaches_the_actor():
-    learner = _learner(SSPGLearner, critic_lr=0.0, mask_entropy_at_termination=True)
+    learner = _learner(SSPGLearner, frozen_critic=True, mask_entropy_at_termination=True)
     with torch.no_grad():
         learner.critic.weights[-1].zero_()
     learner.update(_batch(terminal_all=True))
@@ -249,7 +260,9 @@ def test_target_networks_move_by_exactly_tau(cls):
     [
         {},
         {"num_action_samples": 4},
-        {"actor_gradient": "likelihood_ratio"},
+        {"actor_gradient": "likelihood_ratio", "num_action_samples": 2},
+        {"actor_gradient": "authors_code"},
+        {"entropy_estimator": "gaussian", "log_std_bound": "tanh"},
         {"entropy_estimator": "gaussian", "num_action_samples": 3},
         {"entropy_in_critic_target": False},
         {"tune_alpha": True},
@@ -268,7 +281,15 @@ def test_tuned_alpha_falls_when_entropy_is_above_target():
     assert learner.alpha.item() < before
 
 
-@pytest.mark.parametrize("bad", [{"actor_gradient": "score"}, {"entropy_estimator": "kde"}, {"num_action_samples": 0}])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"actor_gradient": "score"},
+        {"entropy_estimator": "kde"},
+        {"num_action_samples": 0},
+        {"actor_gradient": "likelihood_ratio", "num_action_samples": 1},
+    ],
+)
 def test_sspg_refuses_unknown_switch_values(bad):
     with pytest.raises(ValueError):
         _learner(SSPGLearner, **bad)

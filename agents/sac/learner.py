@@ -3,32 +3,16 @@
 Critic target: `y = r + gamma d (min_j Qbar_j(s', a') - alpha log pi(a'|s'))`;
 actor: minimise `alpha log pi(a|s) - min_j Q_j(s, a)`; alpha tuned toward
 `target_entropy = -|A|` (Haarnoja et al. 2018, "SAC: algorithms and applications").
+The math is in `agents/sac/losses.py`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
 import torch
 
-from agents.learning import ActorCriticConfig, ActorCriticLearner
+from agents.learning import ActorCriticLearner, log_std_metrics
 from agents.replay import Batch
-
-
-@dataclasses.dataclass
-class SACConfig(ActorCriticConfig):
-    """SAC's hyperparameters: the shared ones, with alpha learned from 1.0 toward -|A|."""
-
-    name: str = "sac"
-    alpha: float = 1.0
-    tune_alpha: bool = True
-
-
-def critic_target(reward, discount, next_q, next_log_prob, *, alpha, gamma) -> torch.Tensor:
-    """`r + gamma d (min_j Qbar_j(s', a') - alpha log pi(a'|s'))`, `[B]`, without gradient."""
-    with torch.no_grad():
-        next_v = (next_q.min(0).values - alpha * next_log_prob).mean(0)
-        return reward + gamma * discount * next_v
+from agents.sac import losses
 
 
 class SACLearner(ActorCriticLearner):
@@ -41,13 +25,15 @@ class SACLearner(ActorCriticLearner):
         log_prob, next_log_prob = pi.log_prob[:, :b], pi.log_prob[:, b:]
 
         next_q = self.target_critic(batch.next_obs.unsqueeze(0), pi.action[:, b:].detach())
-        y = critic_target(batch.reward, batch.discount, next_q, next_log_prob.detach(), alpha=alpha, gamma=self.gamma)
+        y = losses.critic_target(
+            batch.reward, batch.discount, next_q, next_log_prob.detach(), alpha=alpha, gamma=self.gamma
+        )
         q = self.critic(batch.obs, batch.action)
-        critic_loss = (q - y).square().mean(-1).sum()
+        critic_loss = losses.critic_loss(q, y)
         self.critic_step(critic_loss)
 
         q_pi = self.frozen_critic_q(batch.obs.unsqueeze(0), pi.action[:, :b])
-        actor_loss = (alpha * log_prob - q_pi).mean()
+        actor_loss = losses.actor_loss(q_pi, log_prob, alpha=alpha)
         self.actor_step(actor_loss)
         self.alpha_step(-log_prob)
 
@@ -58,4 +44,5 @@ class SACLearner(ActorCriticLearner):
             "entropy": -log_prob.detach().mean(),
             "alpha": alpha,
             "q": q.detach().mean(),
+            **log_std_metrics(pi.log_std[:b]),
         }

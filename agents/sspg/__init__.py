@@ -1,5 +1,1 @@
-"""Soft Stochastic Policy Gradient (paper section 5)."""
-
-from agents.sspg.learner import SSPGConfig, SSPGLearner
-
-__all__ = ["SSPGConfig", "SSPGLearner"]
+"""Soft Stochastic Policy Gradient (paper section 5): `config.py`, `losses.py`, `learner.py`."""

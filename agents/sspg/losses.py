@@ -1,14 +1,13 @@
-"""SSPG's critic target and actor objective, equation by equation (paper section 5).
+"""SSPG's math, equation by equation (paper section 5): H(s'), the critic target, the actor loss.
 
 Shapes: `B` transitions, `N` policy samples per state, `J = 2` critics.
 
-Switches (each one config field away, see `SSPGConfig`):
+Switches (each one config field away, see `agents/sspg/config.py:SSPGConfig`):
+  entropy_estimator: which `H(.|s')` shapes the reward of eq. 7 (`next_state_entropy`).
   entropy_in_critic_target: eq. 15 (True, the default and the authors' code) puts the
     shaped reward's `alpha * H(s')` into the critic target; eq. 16 (False) leaves it
     out and the entropy enters only on the actor side (eq. 17, Algorithm 1 lines 21-22).
-  actor_gradient: "reparameterized" maximises eq. 14 through `a_i = tanh(mu + sigma eps_i)`;
-    "likelihood_ratio" is the authors' code's form `log pi(a|s) * Q(s, a).detach()`
-    (with `a` from rsample, so not a clean score-function estimator).
+  actor_gradient: how the `Q` term of eq. 14 is differentiated (`actor_q_term`).
   mask_entropy_at_termination: drop `alpha * H(s')` where `s'` is terminal (the
     authors' code and eq. 7 keep it).
 
@@ -20,6 +19,26 @@ which depend on the current policy, are not in the target.
 from __future__ import annotations
 
 import torch
+
+from agents.networks import PolicyOutput, gaussian_entropy, gaussian_log_prob
+
+AUTHORS_TANH_EPSILON = 1e-6  # The authors' model.py: log(1 - tanh(u)^2 + 1e-6).
+
+
+def next_state_entropy(next_pi: PolicyOutput, estimator: str) -> torch.Tensor:
+    """`H(.|s')` of eq. 7, `[B]`, with gradient to the policy.
+
+    Args:
+      next_pi: the policy's samples at the next states (`log_prob` needed for "sample").
+      estimator: "sample", `-(1/N) sum_i log pi(a_i|s')`, the entropy of the tanh policy
+        that acts; "gaussian", `0.5 sum log(2 pi e sigma^2)`, section 6.1's closed form for
+        the pre-tanh Gaussian (the authors' code).
+    """
+    if estimator == "gaussian":
+        return gaussian_entropy(next_pi.log_std)
+    if estimator == "sample":
+        return -next_pi.log_prob.mean(0)
+    raise ValueError(f"entropy_estimator must be 'sample' or 'gaussian', got {estimator!r}.")
 
 
 def critic_target(
@@ -56,32 +75,64 @@ def critic_target(
     return y
 
 
+def critic_loss(q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """Both critics' mean squared errors against `y`, summed as the authors' code (eq. 15 without its 1/2)."""
+    return (q - y).square().mean(-1).sum()
+
+
+def authors_log_prob(pi: PolicyOutput) -> torch.Tensor:
+    """`log pi(a|s)` as the authors' code computes it, `[N, B]`, with gradient through `u` and the policy.
+
+    `log N(u; mu, sigma) - sum log(1 - tanh(u)^2 + 1e-6)` with `u` from rsample. The
+    epsilon bounds the tanh term: without it, its gradient in `u` is `2 tanh(u)` for ever.
+    """
+    squash = torch.log(1.0 - torch.tanh(pi.pre_tanh).square() + AUTHORS_TANH_EPSILON).sum(-1)
+    return gaussian_log_prob(pi.pre_tanh, pi.mean, pi.log_std) - squash
+
+
+def actor_q_term(q: torch.Tensor, pi: PolicyOutput, actor_gradient: str) -> torch.Tensor:
+    """The surrogate whose gradient is the actor's `Q` gradient, `[B]` (to be maximised).
+
+    Args:
+      q: `min_j Q_j(s, a_i(theta))` with gradient to the actions, `[N, B]`.
+      pi: the policy's samples at the states `s` of the batch.
+      actor_gradient:
+        "reparameterized": `(1/N) sum_i Q(s, a_i)`, eq. 14 through `a_i = tanh(mu + sigma eps_i)`.
+        "authors_code": `(1/N) sum_i log pi(a_i|s) * Q(s, a_i).detach()` with the authors'
+          log-density (`authors_log_prob`): their sspg.py's policy loss, as they wrote it.
+        "likelihood_ratio": the score-function estimator of grad E_pi[Q(s, a)],
+          `(1/N) sum_i log pi(a_i|s) (Q(s, a_i) - b(s))` with the samples detached and the
+          baseline `b(s) = (1/N) sum_k Q(s, a_k)` (needs N >= 2). With `u` detached the
+          tanh Jacobian carries no gradient, so this is `log N(u_i; mu, sigma)` times the advantage.
+    """
+    if actor_gradient == "reparameterized":
+        return q.mean(0)
+    if actor_gradient == "authors_code":
+        return (authors_log_prob(pi) * q.detach()).mean(0)
+    if actor_gradient == "likelihood_ratio":
+        advantage = (q - q.mean(0)).detach()
+        return (gaussian_log_prob(pi.pre_tanh.detach(), pi.mean, pi.log_std) * advantage).mean(0)
+    raise ValueError(
+        f"actor_gradient must be 'reparameterized', 'authors_code' or 'likelihood_ratio', got {actor_gradient!r}."
+    )
+
+
 def actor_loss(
-    q: torch.Tensor,
-    log_prob: torch.Tensor | None,
+    q_term: torch.Tensor,
     next_entropy: torch.Tensor,
     *,
     alpha: torch.Tensor | float,
-    actor_gradient: str = "reparameterized",
     entropy_mask: torch.Tensor | float = 1.0,
 ) -> torch.Tensor:
     """Minus the actor objective: eq. 14 plus the `alpha * grad H(s')` term of Theorem 4.1.
 
     Args:
-      q: `min_j Q_j(s, a_i(theta))` with gradient to the actions, `[N, B]`.
-      log_prob: `log pi(a_i|s)`, `[N, B]` (used by "likelihood_ratio" only; may be None otherwise).
+      q_term: `actor_q_term(...)`, `[B]`.
       next_entropy: `H(.|s')` with gradient to the policy, `[B]`.
       alpha: the temperature.
-      actor_gradient: "reparameterized" or "likelihood_ratio".
       entropy_mask: multiplies `H(s')`; 0 at terminal `s'` to mask it.
 
     Returns:
-      `-mean_B[(1/N) sum_i min_j Q_j(s, a_i) + alpha H(s')]`, a scalar.
+      `-mean_B[q_term + alpha H(s')]`, a scalar.
     """
-    if actor_gradient == "reparameterized":
-        value = q.mean(0)  # eq. 14
-    elif actor_gradient == "likelihood_ratio":
-        value = (log_prob * q.detach()).mean(0)  # The authors' code: sspg.py's policy_loss.
-    else:
-        raise ValueError(f"actor_gradient must be 'reparameterized' or 'likelihood_ratio', got {actor_gradient!r}.")
-    return -(value + alpha * entropy_mask * next_entropy).mean()
+    return -(q_term + alpha * entropy_mask * next_entropy).mean()

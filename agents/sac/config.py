@@ -1,0 +1,18 @@
+"""SAC's config: the shared actor-critic fields, with alpha learned from 1.0 toward -|A|."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+from agents.config import ActorCriticConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class SACConfig(ActorCriticConfig):
+    """SAC's hyperparameters (Haarnoja et al. 2018, v2): `ActorCriticConfig`'s, alpha tuned."""
+
+    alpha: float = 1.0
+    tune_alpha: bool = True
+
+    LEARNER: ClassVar[str] = "agents.sac.learner:SACLearner"

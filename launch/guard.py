@@ -1,0 +1,62 @@
+"""The finiteness guard: a run stops at the first non-finite loss or weight, before it is saved.
+
+The learner's metrics (losses, entropy, Q) are checked after every update (a few
+scalar ops); every learned tensor before each checkpoint (one fused norm). A
+non-finite value stops the run with the step and the quantity named, and the bad
+state is never written: `latest` stays the last checkpoint that passed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+import torch
+
+DIVERGING = 1e10  # A finite loss this large is reported once: the run is diverging.
+
+
+class NonFiniteError(RuntimeError):
+    """A loss or weight became NaN or infinite."""
+
+
+class FinitenessGuard:
+    """Checks a learner's metrics and tensors; warns once on a loss past `DIVERGING`."""
+
+    def __init__(self, tensors: Callable[[], list[torch.Tensor]], warn: Callable[[str], None] = print):
+        self._tensors = tensors
+        self._warn = warn
+        self._warned = False
+        self._seen: Mapping | None = None
+
+    def check_metrics(self, metrics: Mapping[str, torch.Tensor], step: int) -> None:
+        """Raises `NonFiniteError` if a metric of the latest update is not finite."""
+        if not metrics or metrics is self._seen:
+            return  # No update since the last check.
+        self._seen = metrics
+        values = torch.stack([torch.as_tensor(v, dtype=torch.float32).reshape(()) for v in metrics.values()])
+        if not bool(values.isfinite().all()):
+            bad = [k for k, v in zip(metrics, values.tolist()) if not math.isfinite(v)]
+            raise NonFiniteError(
+                f"{bad[0]} became {values[list(metrics).index(bad[0])].item()} at step {step}: training stopped, "
+                "no checkpoint of this state was written (lower the learning rates, or check the rewards)."
+            )
+        if not self._warned and bool(values.abs().max() > DIVERGING):
+            self._warned = True
+            key = list(metrics)[int(values.abs().argmax())]
+            self._warn(f"warning: {key} is {values.abs().max().item():.3g} at step {step}: the run is diverging.")
+
+    def check_tensors(self, step: int) -> None:
+        """Raises `NonFiniteError` if a learned tensor holds a NaN or infinity."""
+        tensors = self._tensors()
+        if not tensors:
+            return
+        norms = torch._foreach_norm([t.detach() for t in tensors])
+        if bool(torch.stack(norms).isfinite().all()):
+            return
+        if all(bool(t.isfinite().all()) for t in tensors):
+            return  # A norm overflowed on large but finite weights.
+        raise NonFiniteError(
+            f"the learner's weights hold NaN or infinite values at step {step}: training stopped, no checkpoint "
+            "of this state was written (lower the learning rates)."
+        )

@@ -1,0 +1,113 @@
+"""A training config resolved and checked: every default filled in, every value in range.
+
+`resolve_config` turns the ml_collections config into the plain dict a run saves as
+`config.json`, before any environment or agent is built; the agent sub-config is the
+agent's own business (`agents.registry.resolve`). Nothing here names an agent.
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import os
+from typing import Any
+
+from agents import registry
+from agents.config import AgentConfig, AgentConfigError
+
+# Fields a rerun in the same workdir may change; any other difference is another run.
+RESUMABLE_CHANGES = ("num_steps", "progress", "threads", "device", "keep_checkpoints", "video_every", "video_size")
+# The positive integers of a run, and the non-negative ones.
+_POSITIVE = ("num_steps", "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints", "action_repeat")
+_NON_NEGATIVE = ("start_steps", "video_every", "threads")
+
+
+class ConfigError(ValueError):
+    """A config that cannot be trained; the message names the field and the fix."""
+
+
+def resolve_config(config) -> dict[str, Any]:
+    """The config as a plain dict with every default resolved and every value checked.
+
+    Raises:
+      ConfigError: naming the field and the fix.
+    """
+    cfg = config.to_dict() if hasattr(config, "to_dict") else dict(config)
+    try:
+        cfg["agent"] = registry.to_dict(registry.resolve(cfg["agent"]))
+    except AgentConfigError as error:
+        raise ConfigError(str(error)) from None
+    for key in _POSITIVE:
+        _check(_is_int(cfg[key]) and cfg[key] > 0, key, "a positive integer", cfg[key])
+    for key in _NON_NEGATIVE:
+        _check(_is_int(cfg[key]) and cfg[key] >= 0, key, "an integer >= 0", cfg[key])
+    _check(_is_int(cfg["seed"]) and cfg["seed"] >= 0, "seed", "an integer >= 0", cfg["seed"])
+    limit = cfg["time_limit"]
+    _check(limit is None or (_is_int(limit) and limit > 0), "time_limit", "None or a positive integer", limit)
+    size = cfg["video_size"]
+    ok = isinstance(size, (list, tuple)) and len(size) == 2 and all(_is_int(s) and s > 0 and s % 2 == 0 for s in size)
+    _check(ok, "video_size", "(height, width), even positive integers (H.264)", size)
+    cfg["video_size"] = list(size)
+    device = str(cfg["device"])
+    _check(device == "cpu" or device.startswith("cuda"), "device", "'cpu' or 'cuda[:N]'", device)
+    if device.startswith("cuda"):
+        import torch
+
+        if not torch.cuda.is_available():
+            raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
+    if not cfg["workdir"]:
+        stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+        cfg["workdir"] = os.path.join("runs", f"{cfg['name']}-{cfg['env'].replace(':', '_')}-seed{cfg['seed']}-{stamp}")
+    check_workdir(cfg["workdir"])
+    return cfg
+
+
+def agent_config(cfg: dict[str, Any]) -> AgentConfig:
+    """The typed agent config of a resolved config."""
+    return registry.resolve(cfg["agent"])
+
+
+def check_workdir(workdir: str) -> None:
+    """Refuses a workdir that is a file or cannot be written, before anything is built."""
+    if os.path.exists(workdir) and not os.path.isdir(workdir):
+        raise ConfigError(f"workdir {workdir} is a file, not a folder: choose another --config.workdir.")
+    parent = workdir
+    while not os.path.exists(parent):
+        parent = os.path.dirname(os.path.abspath(parent))
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(
+            f"workdir {workdir} cannot be written ({parent} is read-only): choose another --config.workdir."
+        )
+
+
+def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:
+    """Refuses to continue `saved`'s run with `cfg` if they differ beyond `RESUMABLE_CHANGES`."""
+    saved, cfg = _flat(saved), _flat(cfg)
+    for key in sorted(set(saved) | set(cfg)):
+        if key in RESUMABLE_CHANGES or key == "workdir":
+            continue
+        if saved.get(key) != cfg.get(key):
+            raise ConfigError(
+                f"{where} holds another run's config ({key}: {saved.get(key)!r} there, {cfg.get(key)!r} now); "
+                "choose another --config.workdir, or delete that one to start over."
+            )
+
+
+def _flat(cfg: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for key, value in cfg.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _check(condition: bool, field: str, requirement: str, value) -> None:
+    if not condition:
+        shown = value if not isinstance(value, float) or math.isfinite(value) else str(value)
+        raise ConfigError(f"{field} must be {requirement}, got {shown!r} (--config.{field}=...).")

@@ -1,0 +1,96 @@
+"""The one owner of a run's saved state: what a checkpoint holds and how it is put back.
+
+A checkpoint holds the resolved config, the agent (its own `state_dict`: networks,
+optimizers, replay, counters), every RNG (torch, CUDA, both environments), the
+loop's counters, the schedule of evaluations, checkpoints and videos, and the wall
+time so far. `RunState.save` writes it through `launch.checkpoints` (the file
+format); `RunState.restore` puts all of it back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from typing import Any
+
+import torch
+
+from agents.agent import Agent
+from agents.loop import EnvironmentLoop
+from launch import checkpoints
+
+
+@dataclasses.dataclass
+class Schedule:
+    """The next step of each periodic job (0: never)."""
+
+    next_eval: int
+    next_checkpoint: int
+    next_video: int
+
+    @classmethod
+    def start(cls, cfg: dict[str, Any]) -> Schedule:
+        return cls(cfg["eval_every"], cfg["checkpoint_every"], cfg["video_every"])
+
+    @staticmethod
+    def after(step: int, every: int) -> int:
+        """The first multiple of `every` after `step` (0 when `every` is 0)."""
+        return (step // every + 1) * every if every else 0
+
+
+class Clock:
+    """Wall time of the run, carried over resumes."""
+
+    def __init__(self, elapsed: float = 0.0):
+        self._start = time.time() - elapsed
+
+    def elapsed(self) -> float:
+        return time.time() - self._start
+
+
+@dataclasses.dataclass
+class RunState:
+    """Everything a resumed run needs to continue exactly where its checkpoint was written."""
+
+    config: dict[str, Any]
+    agent: Agent
+    env: Any
+    eval_env: Any
+    loop: EnvironmentLoop
+    schedule: Schedule
+    clock: Clock
+
+    def state_dict(self) -> dict[str, Any]:
+        rng = {"torch": torch.get_rng_state()}
+        if torch.cuda.is_available():
+            rng["cuda"] = torch.cuda.get_rng_state_all()
+        return {
+            "config": json.dumps(self.config, sort_keys=True),
+            "agent": self.agent.state_dict(),
+            "rng": rng,
+            "env_rng": self.env.rng_state(),
+            "eval_env_rng": self.eval_env.rng_state(),
+            "loop": {"total_steps": self.loop.total_steps, "total_episodes": self.loop.total_episodes},
+            "schedule": dataclasses.asdict(self.schedule),
+            "wall_time": self.clock.elapsed(),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Puts back what `state_dict` returned (a checkpoint loaded on the CPU)."""
+        self.agent.load_state_dict(state["agent"])
+        torch.set_rng_state(state["rng"]["torch"])
+        if "cuda" in state["rng"] and torch.cuda.is_available():
+            torch.cuda.set_rng_state_all(state["rng"]["cuda"])
+        self.env.set_rng_state(state["env_rng"])
+        self.eval_env.set_rng_state(state["eval_env_rng"])
+        self.loop.total_steps = int(state["loop"]["total_steps"])
+        self.loop.total_episodes = int(state["loop"]["total_episodes"])
+        self.schedule = Schedule(**{k: int(v) for k, v in state["schedule"].items()})
+        self.clock = Clock(float(state.get("wall_time", 0.0)))
+
+    def save(self, workdir: str) -> str:
+        """Writes a checkpoint at the current step; returns its path."""
+        directory = checkpoints.checkpoint_dir(workdir)
+        keep = self.config["keep_checkpoints"]
+        return checkpoints.save(directory, self.loop.total_steps, self.state_dict(), keep=keep)

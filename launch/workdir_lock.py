@@ -1,0 +1,55 @@
+"""One writer per workdir: an advisory lock the kernel releases when its process dies.
+
+`flock` on `<workdir>/.lock`: a second run on a locked workdir is refused with the
+holder's pid, and a SIGKILLed run never blocks its own resume (the kernel drops
+the lock with the process).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+
+LOCK_NAME = ".lock"
+
+
+class WorkdirLocked(RuntimeError):
+    """Another process holds the workdir."""
+
+
+class WorkdirLock:
+    """Held from `acquire()` to `release()` (or the process's end)."""
+
+    def __init__(self, workdir: str):
+        self.path = os.path.join(workdir, LOCK_NAME)
+        self._fd: int | None = None
+
+    def acquire(self) -> WorkdirLock:
+        """Takes the lock now, or raises `WorkdirLocked` naming the holder."""
+        os.makedirs(os.path.dirname(self.path), exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise WorkdirLocked(
+                f"{os.path.dirname(self.path)} is in use by another run (pid {holder}): wait for it to finish, "
+                "stop it, or choose another --config.workdir."
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> WorkdirLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
