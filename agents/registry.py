@@ -1,7 +1,7 @@
 """The agents by name: adding one is a folder under `agents/` and one line in `AGENTS`.
 
-An entry maps `agent.name` to the agent's config class; the config class names its
-learner (`LEARNER = "module:Class"`), which is imported only when an agent is built,
+An entry maps `agent.name` to its config class as `module:Class`; the config class
+names its learner the same way (`LEARNER`), imported only when an agent is built,
 so reading and checking a config needs no torch.
 """
 
@@ -11,13 +11,16 @@ import importlib
 from typing import Any
 
 from agents.config import AgentConfig, AgentConfigError
-from agents.sac.config import SACConfig
-from agents.sspg.config import SSPGConfig
 
-AGENTS: dict[str, type[AgentConfig]] = {
-    "sspg": SSPGConfig,
-    "sac": SACConfig,
+AGENTS: dict[str, str] = {
+    "sspg": "agents.sspg.config:SSPGConfig",
+    "sac": "agents.sac.config:SACConfig",
 }
+
+
+def _load(reference: str):
+    module, _, name = reference.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 def config_class(name: str) -> type[AgentConfig]:
@@ -28,25 +31,24 @@ def config_class(name: str) -> type[AgentConfig]:
     """
     if name not in AGENTS:
         raise AgentConfigError(f"Unknown agent.name {name!r}: expected one of {', '.join(AGENTS)}.")
-    return AGENTS[name]
+    return _load(AGENTS[name])
 
 
 def name_of(config: AgentConfig) -> str:
     """The registered name of `config`'s class."""
-    return next(name for name, cls in AGENTS.items() if type(config) is cls)
+    return next(name for name in AGENTS if type(config) is config_class(name))
 
 
 def learner_class(config: AgentConfig) -> type:
     """The learner class `config` names, imported now."""
-    module, _, cls = type(config).LEARNER.partition(":")
-    return getattr(importlib.import_module(module), cls)
+    return _load(type(config).LEARNER)
 
 
 def all_fields() -> dict[str, type]:
     """Every registered agent's fields and their types (the agent sub-config of a config file)."""
     fields: dict[str, type] = {}
-    for cls in AGENTS.values():
-        fields.update(cls.field_types())
+    for name in AGENTS:
+        fields.update(config_class(name).field_types())
     return fields
 
 
@@ -63,7 +65,7 @@ def resolve(values: dict[str, Any]) -> AgentConfig:
     own = cls.field_types()
     foreign = sorted(k for k, v in values.items() if k not in own and v is not None)
     if foreign:
-        owners = [n for n, c in AGENTS.items() if foreign[0] in c.field_types()]
+        owners = [n for n in AGENTS if foreign[0] in config_class(n).field_types()]
         where = f"a field of {', '.join(owners)}" if owners else "no agent's field"
         raise AgentConfigError(f"agent.{foreign[0]} is {where}; agent.name={name!r} has no such field.")
     return cls.from_dict({k: v for k, v in values.items() if k in own})

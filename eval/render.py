@@ -39,8 +39,14 @@ def default_output(path: str, seed: int) -> str:
     return os.path.join(folder, "videos", f"{stem}-seed{seed}.mp4")
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # One line, as every other refusal: no usage block.
+        print(f"error: {message} (see --help)", file=sys.stderr)
+        sys.exit(2)
+
+
 def _args(argv):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = _Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--ckpt", required=True, help="checkpoint file, checkpoints/ folder or run workdir")
     parser.add_argument("--episodes", type=int, default=1, help="episodes in the video (>= 1)")
     parser.add_argument("--seed", type=int, default=0)

@@ -64,7 +64,11 @@ def save(directory: str, step: int, state: dict[str, Any], keep: int = 2) -> str
     except (OSError, RuntimeError) as error:
         with contextlib.suppress(OSError):
             os.remove(tmp)
-        raise CheckpointError(f"Could not write checkpoint {path}: {_reason(error)}.") from None
+        before = [p for p in list_checkpoints(directory) if p != path]
+        kept = f"{before[-1]} is untouched" if before else "no earlier checkpoint exists"
+        raise CheckpointError(
+            f"Could not write checkpoint {path}: {_reason(error)}; {kept}. Free space and rerun to resume."
+        ) from None
     for old in list_checkpoints(directory)[:-keep] if keep > 0 else []:
         os.remove(old)
     return path

@@ -34,17 +34,22 @@ class FinitenessGuard:
         if not metrics or metrics is self._seen:
             return  # No update since the last check.
         self._seen = metrics
-        values = torch.stack([torch.as_tensor(v, dtype=torch.float32).reshape(()) for v in metrics.values()])
-        if not bool(values.isfinite().all()):
-            bad = [k for k, v in zip(metrics, values.tolist()) if not math.isfinite(v)]
+        raw = list(metrics.values())
+        if all(isinstance(v, torch.Tensor) and v.dim() == 0 for v in raw):
+            values = torch.stack(raw).float()
+        else:
+            values = torch.tensor([float(v) for v in raw])
+        largest = values.abs().max().item()  # NaN propagates through max: one read checks all.
+        if not math.isfinite(largest):
+            name, value = next((k, v) for k, v in zip(metrics, values.tolist()) if not math.isfinite(v))
             raise NonFiniteError(
-                f"{bad[0]} became {values[list(metrics).index(bad[0])].item()} at step {step}: training stopped, "
-                "no checkpoint of this state was written (lower the learning rates, or check the rewards)."
+                f"{name} became {value} at step {step}: training stopped, no checkpoint of this state was "
+                "written (lower the learning rates, or check the rewards)."
             )
-        if not self._warned and bool(values.abs().max() > DIVERGING):
+        if largest > DIVERGING and not self._warned:
             self._warned = True
-            key = list(metrics)[int(values.abs().argmax())]
-            self._warn(f"warning: {key} is {values.abs().max().item():.3g} at step {step}: the run is diverging.")
+            name = list(metrics)[int(values.abs().argmax())]
+            self._warn(f"warning: {name} is {largest:.3g} at step {step}: the run is diverging.")
 
     def check_tensors(self, step: int) -> None:
         """Raises `NonFiniteError` if a learned tensor holds a NaN or infinity."""

@@ -55,7 +55,9 @@ def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
     train_rows = _rows(os.path.join(workdir, "metrics", "train.csv"))
     eval_rows = _rows(os.path.join(workdir, "metrics", "eval.csv"))
     learner_metrics = {"critic_loss", "actor_loss", "entropy", "alpha", "q", "log_std", "log_std_at_max"}
-    assert {"step", "episode", "episode_return", "episode_length", "steps_per_second", "wall_time"} <= set(train_rows[0])
+    assert {"step", "episode", "episode_return", "episode_length", "steps_per_second", "wall_time"} <= set(
+        train_rows[0]
+    )
     assert learner_metrics <= set(train_rows[0])  # Whatever the learner reports, with no list to edit.
     assert list(eval_rows[0]) == ["step", "eval_return_mean", "eval_return_std", "eval_episodes", "wall_time"]
     assert int(train_rows[-1]["step"]) == 300

@@ -1,0 +1,71 @@
+"""What the finiteness guard costs a training step: its per-update check timed against the step itself.
+
+    python benchmarks/guard_cost.py [--task gym:Walker2d-v5] [--rounds 30] [--chunk 100]
+
+The throughput benchmark drives the agent without `launch.train`'s hooks, so the
+guard is measured here: rounds alternate `--chunk` training steps with the guard's
+check after each update and without it, and the report is the median of the paired
+per-round ratios with a 95% bootstrap interval (as `throughput.py`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import agents  # noqa: E402
+import environments  # noqa: E402
+from benchmarks.throughput import _median_interval  # noqa: E402
+from launch.guard import FinitenessGuard  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default="gym:Walker2d-v5")
+    parser.add_argument("--rounds", type=int, default=30)
+    parser.add_argument("--chunk", type=int, default=100)
+    parser.add_argument("--threads", type=int, default=torch.get_num_threads())
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    env = environments.make(args.task, seed=0)
+    agent = agents.make_agent({"name": "sspg"}, env, seed=0, start_steps=1000)
+    loop = agents.EnvironmentLoop(env, agent)
+    loop.run(num_steps=1000)
+    guard = FinitenessGuard(agent.learner.tensors)
+    hooks = {"guarded": lambda step: guard.check_metrics(agent.metrics, step), "bare": None}
+    seconds: dict[str, list[float]] = {k: [] for k in hooks}
+    for r in range(args.rounds):
+        for key in list(hooks)[r % 2 :] + list(hooks)[: r % 2]:
+            start = time.perf_counter()
+            loop.run(num_steps=args.chunk, on_step=hooks[key])
+            seconds[key].append(time.perf_counter() - start)
+    ratios = [g / b for g, b in zip(seconds["guarded"], seconds["bare"])]
+    low, high = _median_interval(ratios)
+    start = time.perf_counter()
+    for _ in range(1000):
+        guard._seen = None
+        guard.check_metrics(agent.metrics, 0)
+    check_us = (time.perf_counter() - start) * 1e3
+    step_us = 1e6 * sum(seconds["bare"]) / (args.rounds * args.chunk)
+    print(f"torch {torch.__version__}, {args.threads} threads, {args.task}, {args.rounds} rounds of {args.chunk} steps")
+    print(f"step time with the guard / without: median {statistics.median(ratios):.4f} (95% {low:.4f}-{high:.4f})")
+    print(f"one check alone: {check_us:.1f} us; one bare training step: {step_us:.0f} us ({check_us / step_us:.2%})")
+    print(f"checkpoint-time tensor check: {_time(lambda: guard.check_tensors(0)) * 1e6:.0f} us")
+
+
+def _time(fn, n: int = 50) -> float:
+    start = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - start) / n
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,140 @@
+"""Adding an agent is a folder under `agents/` plus one registry line, as WORKSPACE.md says.
+
+A copy of the project gains `agents/toy/` (a deterministic-policy actor-critic with
+its own config field and its own policy class) and one line in `agents/registry.py`;
+nothing in `launch/`, `configs/` or `eval/` changes. The toy agent then trains from
+the command line with its field overridden, resumes, and renders.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+TOY_CONFIG = '''
+import dataclasses
+from typing import ClassVar
+
+from agents.config import ActorCriticConfig, check, finite
+
+
+@dataclasses.dataclass(frozen=True)
+class ToyConfig(ActorCriticConfig):
+    """A deterministic policy with Gaussian exploration noise (its own field)."""
+
+    exploration_noise: float = 0.1
+
+    LEARNER: ClassVar[str] = "agents.toy.learner:ToyLearner"
+
+    def validate(self) -> None:
+        super().validate()
+        check(finite(self.exploration_noise) and self.exploration_noise >= 0, "exploration_noise", ">= 0",
+              self.exploration_noise)
+'''
+
+TOY_LEARNER = """
+import torch
+
+from agents.learning import ActorCriticLearner
+from agents.networks import mlp
+
+
+class DeterministicPolicy(torch.nn.Module):
+    def __init__(self, obs_dim, action_dim, hidden, noise):
+        super().__init__()
+        self.net = mlp([obs_dim, *hidden, action_dim])
+        self.noise = noise
+
+    def forward(self, obs):
+        return torch.tanh(self.net(obs))
+
+    @torch.no_grad()
+    def act(self, obs, deterministic):
+        action = self(obs)
+        if not deterministic:
+            action = (action + self.noise * torch.randn_like(action)).clamp(-1.0, 1.0)
+        return action
+
+
+class ToyLearner(ActorCriticLearner):
+    @classmethod
+    def make_policy(cls, obs_dim, action_dim, config):
+        return DeterministicPolicy(obs_dim, action_dim, config.hidden, config.exploration_noise)
+
+    def update(self, batch):
+        with torch.no_grad():
+            next_q = self.target_critic(batch.next_obs, self.policy(batch.next_obs)).min(0).values
+            y = batch.reward + self.gamma * batch.discount * next_q
+        q = self.critic(batch.obs, batch.action)
+        critic_loss = (q - y).square().mean(-1).sum()
+        self.critic_step(critic_loss)
+        actor_loss = -self.frozen_critic_q(batch.obs, self.policy(batch.obs)).mean()
+        self.actor_step(actor_loss)
+        self.update_targets()
+        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(), "toy_metric": q.mean().detach()}
+"""
+
+
+@pytest.fixture(scope="module")
+def project_with_toy(tmp_path_factory):
+    copy = tmp_path_factory.mktemp("project") / "repo"
+    ignore = shutil.ignore_patterns(".venv", ".git", "runs", "results", "__pycache__", "tests")
+    shutil.copytree(ROOT, copy, ignore=ignore)
+    toy = copy / "agents" / "toy"
+    toy.mkdir()
+    (toy / "__init__.py").write_text('"""A toy agent."""\n')
+    (toy / "config.py").write_text(TOY_CONFIG)
+    (toy / "learner.py").write_text(TOY_LEARNER)
+    registry = copy / "agents" / "registry.py"
+    text = registry.read_text()
+    anchor = '    "sac": "agents.sac.config:SACConfig",\n'
+    assert anchor in text
+    registry.write_text(text.replace(anchor, anchor + '    "toy": "agents.toy.config:ToyConfig",\n'))
+    return copy
+
+
+def _run(project, *args):
+    return subprocess.run([sys.executable, *args], cwd=project, capture_output=True, text=True, timeout=300)
+
+
+def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(project_with_toy, tmp_path):
+    project, workdir = project_with_toy, str(tmp_path / "toy-run")
+    common = ["launch/run.py", "--config=configs/smoke.py", "--config.agent.name=toy", f"--config.workdir={workdir}"]
+    done = _run(project, *common, "--config.agent.exploration_noise=0.3", "--config.num_steps=300")
+    assert done.returncode == 0, done.stderr
+    with open(os.path.join(workdir, "config.json")) as f:
+        saved = json.load(f)
+    assert saved["agent"]["name"] == "toy" and saved["agent"]["exploration_noise"] == 0.3
+    assert "num_action_samples" not in saved["agent"]  # SSPG's fields are not the toy's.
+    with open(os.path.join(workdir, "metrics", "train.csv")) as f:
+        assert "toy_metric" in f.readline()  # Its own metric reaches the CSV with no list to edit.
+
+    resumed = _run(project, *common, "--config.agent.exploration_noise=0.3", "--config.num_steps=400")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "Resumed" in resumed.stdout and "Done: 400 steps" in resumed.stdout
+
+    refused = _run(project, *common, "--config.agent.exploration_noise=-1")
+    assert refused.returncode == 2 and "exploration_noise" in refused.stderr.splitlines()[-1]
+
+    out = str(tmp_path / "toy.mp4")
+    video = _run(
+        project,
+        "eval/render.py",
+        "--ckpt",
+        workdir,
+        "--max-steps",
+        "5",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--out",
+        out,
+    )
+    assert video.returncode == 0, video.stderr
+    assert os.path.getsize(out) > 0
