@@ -1,4 +1,4 @@
-"""Small fakes for agent tests: a tiny environment and a counting learner."""
+"""Small fakes for tests: a tiny environment, a counting learner, and the smoke config with overrides."""
 
 from __future__ import annotations
 
@@ -65,3 +65,14 @@ class CountingLearner(Learner):
 
     def load_state_dict(self, state):
         self.steps = state["steps"]
+
+
+def smoke_config(tmp_path, variant: str = "sspg", **overrides):
+    """The smoke config training into `tmp_path/run`, no progress bar, dotted overrides applied."""
+    from configs import base, smoke
+
+    config = smoke.get_config(variant)
+    config.workdir = str(tmp_path / "run")
+    config.progress = False
+    base.apply(config, overrides)
+    return config

@@ -11,24 +11,11 @@ import time
 import pytest
 import torch
 
-from configs import smoke
 from launch import checkpoints
 from launch.train import ConfigError, train
+from tests.fakes import smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def _config(tmp_path, agent="sspg", **overrides):
-    config = smoke.get_config(agent)
-    config.workdir = str(tmp_path / "run")
-    config.progress = False
-    for key, value in overrides.items():
-        target = config
-        *parents, leaf = key.split(".")
-        for p in parents:
-            target = target[p]
-        target[leaf] = value
-    return config
 
 
 def _rows(path):
@@ -46,7 +33,7 @@ def _rows(path):
     ],
 )
 def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
-    summary = train(_config(tmp_path, agent, env=env, num_steps=300))
+    summary = train(smoke_config(tmp_path, agent, env=env, num_steps=300))
     workdir = summary["workdir"]
     assert summary["steps"] == 300
     with open(os.path.join(workdir, "config.json")) as f:
@@ -77,7 +64,7 @@ def _weights(workdir):
 
 def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
     steps = 1200
-    straight = train(_config(tmp_path / "a", num_steps=steps))
+    straight = train(smoke_config(tmp_path / "a", num_steps=steps))
 
     workdir = str(tmp_path / "b" / "run")
     cmd = [
@@ -102,7 +89,7 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
     killed_at = int(os.path.basename(checkpoints.list_checkpoints(ckpt_dir)[-1])[5:-3])
     assert killed_at < steps
 
-    resumed = train(_config(tmp_path / "b", num_steps=steps))
+    resumed = train(smoke_config(tmp_path / "b", num_steps=steps))
     assert resumed["steps"] == steps
     eval_a = _rows(os.path.join(straight["workdir"], "metrics", "eval.csv"))
     eval_b = _rows(os.path.join(resumed["workdir"], "metrics", "eval.csv"))
@@ -149,46 +136,46 @@ BAD_CONFIGS = [
 @pytest.mark.parametrize("overrides,fragment", BAD_CONFIGS)
 def test_bad_configs_fail_before_training(tmp_path, overrides, fragment):
     with pytest.raises(ConfigError, match=fragment):
-        train(_config(tmp_path, **overrides))
+        train(smoke_config(tmp_path, **overrides))
     assert not os.path.exists(tmp_path / "run" / "checkpoints")
 
 
 def test_workdir_of_another_run_is_refused(tmp_path):
-    train(_config(tmp_path, num_steps=100))
+    train(smoke_config(tmp_path, num_steps=100))
     with pytest.raises(ConfigError, match="another run's config"):
-        train(_config(tmp_path, num_steps=100, seed=7))
+        train(smoke_config(tmp_path, num_steps=100, seed=7))
 
 
 def test_rerun_with_more_steps_resumes(tmp_path):
-    train(_config(tmp_path, num_steps=200))
-    summary = train(_config(tmp_path, num_steps=400))
+    train(smoke_config(tmp_path, num_steps=200))
+    summary = train(smoke_config(tmp_path, num_steps=400))
     assert summary["steps"] == 400
     steps = [int(r["step"]) for r in _rows(os.path.join(summary["workdir"], "metrics", "eval.csv"))]
     assert steps == [200, 400]
 
 
 def test_corrupt_checkpoint_names_the_file_and_the_previous_one(tmp_path):
-    summary = train(_config(tmp_path, num_steps=400))
+    summary = train(smoke_config(tmp_path, num_steps=400))
     latest = os.path.realpath(os.path.join(summary["workdir"], "checkpoints", "latest"))
     with open(latest, "r+b") as f:
         f.truncate(100)
     with pytest.raises(checkpoints.CheckpointError) as info:
-        train(_config(tmp_path, num_steps=600))
+        train(smoke_config(tmp_path, num_steps=600))
     message = str(info.value)
     assert latest in message and "corrupt" in message and "ckpt-200.pt" in message
     os.remove(latest)  # As the message says: then the previous checkpoint is used.
-    assert train(_config(tmp_path, num_steps=600))["steps"] == 600
+    assert train(smoke_config(tmp_path, num_steps=600))["steps"] == 600
 
 
 def test_checkpoint_of_another_architecture_is_refused(tmp_path):
-    summary = train(_config(tmp_path, num_steps=200))
+    summary = train(smoke_config(tmp_path, num_steps=200))
     with open(os.path.join(summary["workdir"], "config.json")) as f:
         saved = json.load(f)
     saved["agent"]["hidden"] = [64, 64]
     with open(os.path.join(summary["workdir"], "config.json"), "w") as f:
         json.dump(saved, f)
     with pytest.raises(checkpoints.CheckpointError, match=r"agent\.hidden: \[32, 32\] there, \[64, 64\] now"):
-        train(_config(tmp_path, num_steps=400, **{"agent.hidden": (64, 64)}))
+        train(smoke_config(tmp_path, num_steps=400, **{"agent.hidden": (64, 64)}))
 
 
 def _run_cli(*overrides):

@@ -17,6 +17,7 @@ from configs import smoke
 from launch import checkpoints
 from launch.guard import NonFiniteError
 from launch.train import train
+from tests.fakes import smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUN = os.path.join(ROOT, "launch", "run.py")
@@ -32,19 +33,6 @@ def _one_line_error(done, fragment):
     assert done.returncode == 2, done.stderr
     assert len(lines) == 1 and lines[0].startswith("error:"), done.stderr
     assert fragment in lines[0], lines[0]
-
-
-def _config(tmp_path, **overrides):
-    config = smoke.get_config()
-    config.workdir = str(tmp_path / "run")
-    config.progress = False
-    for key, value in overrides.items():
-        target = config
-        *parents, leaf = key.split(".")
-        for p in parents:
-            target = target[p]
-        target[leaf] = value
-    return config
 
 
 @contextlib.contextmanager
@@ -214,7 +202,7 @@ NAN_AGENT = "tests.nan_agent:NaNAtUpdateConfig"
 
 def test_a_nan_stops_the_run_names_the_step_and_keeps_the_last_good_checkpoint(tmp_path, monkeypatch):
     monkeypatch.setitem(registry.AGENTS, "nan_at_update", NAN_AGENT)
-    config = _config(tmp_path, checkpoint_every=50, **{"agent.name": "nan_at_update", "agent.nan_at_update": 250})
+    config = smoke_config(tmp_path, checkpoint_every=50, **{"agent.name": "nan_at_update", "agent.nan_at_update": 250})
     with pytest.raises(NonFiniteError) as info:
         train(config)
     # Updates start once replay holds 32 transitions (step 32): update 250 is at step 281.
@@ -259,11 +247,11 @@ def test_the_nan_error_is_one_line_from_the_command_line(tmp_path):
     ids=["garbage", "nul", "cut", "garbage-in-the-middle"],
 )
 def test_resume_drops_damaged_metric_rows_with_a_warning_and_keeps_the_rest(tmp_path, damage, lost, capsys):
-    train(_config(tmp_path, num_steps=400))
+    train(smoke_config(tmp_path, num_steps=400))
     path = tmp_path / "run" / "metrics" / "train.csv"
     good = path.read_text()
     path.write_text(damage(good))
-    summary = train(_config(tmp_path, num_steps=600))
+    summary = train(smoke_config(tmp_path, num_steps=600))
     assert summary["steps"] == 600
     assert "warning: dropped" in capsys.readouterr().out
     lines = path.read_text().splitlines()
@@ -272,19 +260,19 @@ def test_resume_drops_damaged_metric_rows_with_a_warning_and_keeps_the_rest(tmp_
 
 
 def test_an_empty_or_cut_config_json_is_rebuilt_from_the_checkpoint(tmp_path):
-    train(_config(tmp_path, num_steps=200))
+    train(smoke_config(tmp_path, num_steps=200))
     path = tmp_path / "run" / "config.json"
     full = path.read_text()
     for broken in ("", full[: len(full) // 2]):
         path.write_text(broken)
-        assert train(_config(tmp_path, num_steps=200))["steps"] == 200
+        assert train(smoke_config(tmp_path, num_steps=200))["steps"] == 200
         assert json.loads(path.read_text())["env"] == "dmc:cartpole-swingup"
 
 
 def test_wall_time_carries_over_a_resume(tmp_path):
-    train(_config(tmp_path, num_steps=200))
+    train(smoke_config(tmp_path, num_steps=200))
     first = float((tmp_path / "run" / "metrics" / "eval.csv").read_text().splitlines()[-1].split(",")[-1])
-    train(_config(tmp_path, num_steps=400))
+    train(smoke_config(tmp_path, num_steps=400))
     last = float((tmp_path / "run" / "metrics" / "eval.csv").read_text().splitlines()[-1].split(",")[-1])
     assert last > first
 
