@@ -146,7 +146,11 @@ class ActorCriticLearner(Learner, abc.ABC):
         self.num_updates = int(state["num_updates"])
 
 
-def log_std_metrics(log_std: torch.Tensor) -> dict[str, torch.Tensor]:
-    """The policy's mean log-std and the fraction of its dimensions at the upper bound."""
+def policy_metrics(mean: torch.Tensor, log_std: torch.Tensor) -> dict[str, torch.Tensor]:
+    """The policy's mean log-std, the fraction of its dimensions at the upper bound, and its largest |mu|."""
     log_std = log_std.detach()
-    return {"log_std": log_std.mean(), "log_std_at_max": (log_std >= LOG_STD_MAX - 1e-3).float().mean()}
+    return {
+        "log_std": log_std.mean(),
+        "log_std_at_max": (log_std >= LOG_STD_MAX - 1e-3).float().mean(),
+        "mu_abs_max": mean.detach().abs().max(),
+    }

@@ -4,10 +4,13 @@
         --seeds 0 1 2 --start-steps 1000 --set actor_lr=1e-3 critic_lr=1e-3
 
 `--agent` is a config variant: an agent (`sspg`, `sac`) or a preset (`official`,
-`paper`). Each seed is an ordinary training run in `<out>/<env>/<agent>-seed<k>/`
-(config.json, metrics/, checkpoints/; rerunning resumes it), evaluated as training
-is: a separate environment, the mean action `tanh(mu)`. `eval/plot.py` draws the
-curves; `benchmarks/learn_table.py <out>` checks them against the bars.
+`paper`); `--label` names a variant of your own (`--label tanh-gaussian --set ...`).
+Each seed is an ordinary training run in `<out>/<env>/<label>-seed<k>/`
+(config.json, metrics/, checkpoints/), evaluated as training is: a separate
+environment, the mean action `tanh(mu)`. Rerunning resumes an unfinished seed from
+its checkpoint and skips a finished one (its eval.csv reaches `--steps`; the
+committed logs hold no checkpoints). `eval/plot.py` draws the curves;
+`benchmarks/learn_table.py <out>` checks them against the bars.
 """
 
 from __future__ import annotations
@@ -19,7 +22,16 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from configs import base  # noqa: E402
+from launch.loggers import read_rows  # noqa: E402
 from launch.train import USER_ERRORS, train  # noqa: E402
+
+
+def _finished(workdir: str, steps: int) -> bool:
+    path = os.path.join(workdir, "metrics", "eval.csv")
+    if not os.path.exists(path) or os.path.isdir(os.path.join(workdir, "checkpoints")):
+        return False  # With a checkpoint, train() itself resumes or finds nothing to do.
+    _, rows = read_rows(path)
+    return bool(rows) and int(float(rows[-1]["step"])) >= steps
 
 
 def _parse_setting(text: str) -> tuple[str, object]:
@@ -34,23 +46,31 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True)
     parser.add_argument("--agent", default="sspg", help="an agent or preset: sspg, sac, official, paper")
+    parser.add_argument("--label", help="the variant's name in folders and plots (default: --agent)")
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--eval-every", type=int, default=2000)
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--start-steps", type=int, help="default: the variant's own")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE", help="agent config overrides")
+    parser.add_argument("--checkpoint-every", type=int, default=10_000)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", default="benchmarks/results/learn")
     args = parser.parse_args()
     for seed in args.seeds:
         config = base.make(env=args.env, name="learn", variant=args.agent, num_steps=args.steps)
         settings = {"seed": seed, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes}
-        settings.update(threads=args.threads, progress=False, checkpoint_every=args.steps)
+        settings.update(threads=args.threads, progress=False, checkpoint_every=args.checkpoint_every)
         if args.start_steps is not None:
             settings["start_steps"] = args.start_steps
         settings.update(dict(_parse_setting(kv) for kv in args.set))
-        settings["workdir"] = os.path.join(args.out, args.env.replace(":", "_"), f"{args.agent}-seed{seed}")
+        label = args.label or args.agent
+        if args.label:
+            settings["variant"] = args.label
+        settings["workdir"] = os.path.join(args.out, args.env.replace(":", "_"), f"{label}-seed{seed}")
+        if _finished(settings["workdir"], args.steps):
+            print(f"{args.env} {label} seed {seed}: finished, skipped ({settings['workdir']})")
+            continue
         try:
             base.apply(config, settings)
             summary = train(config)
@@ -58,7 +78,7 @@ def main() -> int:
             print(f"error: {error}", file=sys.stderr)
             return 2
         last = summary["last_eval"]
-        print(f"{args.env} {args.agent} seed {seed}: step {summary['steps']} eval {last.get('eval_return_mean')}")
+        print(f"{args.env} {label} seed {seed}: step {summary['steps']} eval {last.get('eval_return_mean')}")
     return 0
 
 

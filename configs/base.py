@@ -92,7 +92,9 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     config.device = "cpu"
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
     config.progress = True  # A progress bar when stderr is a terminal.
-    config.preset = variant if variant in PRESETS else ""  # Which preset set the agent's fields (a label).
+    # A label of the agent's variant, in plots and tables (`sspg:official`): the preset that set
+    # its fields, or a name of yours (`--config.variant=my-ablation`); empty for an agent's defaults.
+    config.variant = variant if variant in PRESETS else ""
     config.agent = agent_config(variant if variant not in PRESETS else "sspg")
     if variant in PRESETS:
         apply(config, PRESETS[variant])

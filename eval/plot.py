@@ -44,9 +44,9 @@ def find_runs(paths: list[str]) -> list[str]:
 
 
 def agent_label(config: dict) -> str:
-    """`sspg`, `sac`, or `sspg:official` for a run a preset configured."""
-    preset = config.get("preset") or ""
-    return config["agent"]["name"] + (f":{preset}" if preset else "")
+    """`sspg`, `sac`, or `sspg:official` for a run with a variant label (a preset, or the user's)."""
+    variant = config.get("variant") or ""
+    return config["agent"]["name"] + (f":{variant}" if variant else "")
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:

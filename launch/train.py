@@ -163,6 +163,7 @@ class _Trainer:
         self.stop_signal: str | None = None
         self.last_eval: dict[str, Any] = {}
         self.checkpoint: str | None = run.resumed_from
+        self.saved_step = step if run.resumed_from is not None else None
 
     def train(self) -> dict[str, Any]:
         state, cfg = self.state, self.cfg
@@ -182,7 +183,8 @@ class _Trainer:
             step = state.loop.total_steps
             if step >= cfg["num_steps"] and state.schedule.next_eval - cfg["eval_every"] < step:
                 self._evaluate(step)  # The final policy is always evaluated.
-            self._save()
+            if step != self.saved_step:
+                self._save()
         finally:
             self.progress.close()
             self.logs.close()
@@ -240,6 +242,7 @@ class _Trainer:
         step = self.state.loop.total_steps
         self.guard.check_tensors(step)  # A bad state is never written.
         self.checkpoint = self.state.save(self.run.workdir)
+        self.saved_step = step
 
     def _record_video(self, step: int) -> None:
         from launch import video

@@ -41,7 +41,7 @@ def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
     assert saved["env"] == env and saved["agent"]["name"] == agent and saved["agent"]["alpha"] is not None
     train_rows = _rows(os.path.join(workdir, "metrics", "train.csv"))
     eval_rows = _rows(os.path.join(workdir, "metrics", "eval.csv"))
-    learner_metrics = {"critic_loss", "actor_loss", "entropy", "alpha", "q", "log_std", "log_std_at_max"}
+    learner_metrics = {"critic_loss", "actor_loss", "entropy", "alpha", "q", "log_std", "log_std_at_max", "mu_abs_max"}
     assert {"step", "episode", "episode_return", "episode_length", "steps_per_second", "wall_time"} <= set(
         train_rows[0]
     )

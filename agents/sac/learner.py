@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from agents.learning import ActorCriticLearner, log_std_metrics
+from agents.learning import ActorCriticLearner, policy_metrics
 from agents.replay import Batch
 from agents.sac import losses
 
@@ -44,5 +44,5 @@ class SACLearner(ActorCriticLearner):
             "entropy": -log_prob.detach().mean(),
             "alpha": alpha,
             "q": q.detach().mean(),
-            **log_std_metrics(pi.log_std[:b]),
+            **policy_metrics(pi.mean[:b], pi.log_std[:b]),
         }

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import torch
 
-from agents.learning import ActorCriticLearner, log_std_metrics
+from agents.learning import ActorCriticLearner, policy_metrics
 from agents.replay import Batch
 from agents.sspg import losses
 from agents.sspg.config import SSPGConfig
@@ -62,7 +62,7 @@ class SSPGLearner(ActorCriticLearner):
             "entropy": next_entropy.detach().mean(),
             "alpha": alpha,
             "q": q.detach().mean(),
-            **log_std_metrics(there.log_std),
+            **policy_metrics(here.mean, here.log_std),
         }
 
 
