@@ -28,7 +28,7 @@ def load_actor(state: dict, env, device: str = "cpu"):
     from launch import checkpoints
 
     config = registry.resolve(checkpoints.saved_config(state)["agent"])
-    return agents.evaluation_actor(config, env, state["agent"], device=device)
+    return agents.evaluation_actor(config, env, checkpoints.saved_agent(state), device=device)
 
 
 def default_output(path: str, seed: int) -> str:

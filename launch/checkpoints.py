@@ -169,6 +169,11 @@ def _step(path: str) -> int:
     return int(m.group(1)) if m else -1
 
 
+def saved_agent(state: dict[str, Any]) -> dict[str, Any]:
+    """The agent's own saved state (what `Agent.state_dict` returned); what is inside is the agent's business."""
+    return state["agent"]
+
+
 def saved_config(state: dict[str, Any]) -> dict[str, Any]:
     """The resolved config a checkpoint was written with, as a dict."""
     config = json.loads(state["config"])

@@ -126,6 +126,15 @@ def test_bad_render_input_is_one_line_and_writes_nothing(smoke_ckpt, tmp_path, a
     assert not out.exists()
 
 
+def test_render_takes_the_free_camera_as_minus_one(smoke_ckpt, tmp_path):
+    out = tmp_path / "v.mp4"
+    done = _render(
+        "--ckpt", smoke_ckpt, "--out", str(out), "--camera", "-1", "--max-steps", "3", "--width", "64", "--height", "48"
+    )
+    assert done.returncode == 0, done.stderr
+    assert out.stat().st_size > 0
+
+
 def test_render_refuses_a_fifo_and_a_checkpoint_whose_task_is_gone(smoke_ckpt, tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
@@ -267,6 +276,27 @@ def test_an_empty_or_cut_config_json_is_rebuilt_from_the_checkpoint(tmp_path):
         path.write_text(broken)
         assert train(smoke_config(tmp_path, num_steps=200))["steps"] == 200
         assert json.loads(path.read_text())["env"] == "dmc:cartpole-swingup"
+
+
+def test_stale_temporary_checkpoints_are_removed_at_start(tmp_path):
+    train(smoke_config(tmp_path, num_steps=200))
+    stale = tmp_path / "run" / "checkpoints" / "ckpt-400.pt.tmp"
+    stale.write_bytes(b"half a checkpoint")
+    train(smoke_config(tmp_path, num_steps=400))
+    assert not stale.exists()
+    assert os.path.basename(os.path.realpath(tmp_path / "run" / "checkpoints" / "latest")) == "ckpt-400.pt"
+
+
+def test_the_guard_warns_once_when_a_loss_diverges_and_stops_at_inf():
+    from launch.guard import FinitenessGuard
+
+    seen = []
+    guard = FinitenessGuard(list, warn=seen.append)
+    guard.check_metrics({"critic_loss": torch.tensor(3e12), "q": torch.tensor(1.0)}, 10)
+    guard.check_metrics({"critic_loss": torch.tensor(5e12), "q": torch.tensor(1.0)}, 11)
+    assert seen == ["warning: critic_loss is 3e+12 at step 10: the run is diverging."]
+    with pytest.raises(NonFiniteError, match="q became inf at step 12"):
+        guard.check_metrics({"critic_loss": torch.tensor(1.0), "q": torch.tensor(float("inf"))}, 12)
 
 
 def test_wall_time_carries_over_a_resume(tmp_path):
