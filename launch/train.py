@@ -32,6 +32,8 @@ from launch.run_state import Clock, RunState, Schedule
 from launch.workdir_lock import WorkdirLock, WorkdirLocked
 
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
+STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
+STOP_POLL = 100  # Steps between looks for the stop file.
 # What a user can get wrong: each is reported as one `error:` line.
 USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError)
 
@@ -69,6 +71,8 @@ def setup(config) -> Run:
     try:
         ckpt_dir = checkpoints.checkpoint_dir(workdir)
         checkpoints.remove_stale(ckpt_dir)
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(os.path.join(workdir, STOP_FILE))  # A stop request of an earlier run.
         saved = _read_config_json(workdir)
         if saved is not None:
             resolve.check_same_run(saved, cfg, workdir)
@@ -204,6 +208,8 @@ class _Trainer:
 
     def _on_step(self, step: int) -> None:
         self.guard.check_metrics(self.state.agent.metrics, step)
+        if step % STOP_POLL == 0 and os.path.exists(os.path.join(self.run.workdir, STOP_FILE)):
+            self.stop_signal = STOP_FILE
         self.progress.step(step)
         schedule = self.state.schedule
         if step >= schedule.next_eval:

@@ -1,0 +1,158 @@
+"""Runs a grid of training runs on Ray: `python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=sweeps-out/dmc100k`.
+
+With no `--ray_address` a local Ray starts inside this process (nothing to set up);
+with `--ray_address=auto` or `ray://host:port` the cells go to an existing cluster.
+Each cell (env x agent x seed, see `launch/sweep_grid.py`) is a Ray task with its own
+CPUs (`threads` of its config, 1 if unset) and `--gpus_per_cell`. Rerunning the same
+command resumes unfinished cells from their checkpoints and skips finished ones. A
+failing cell is retried `--max_retries` times, then reported with its log; the
+others go on, and the sweep exits 1. Ctrl-C stops every running cell with a
+checkpoint (each gets a STOP file) and exits 130.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from absl import app, flags  # noqa: E402
+from ml_collections import config_flags  # noqa: E402
+
+_SWEEP = config_flags.DEFINE_config_file("sweep", None, "A sweep file, e.g. sweeps/dmc100k.py.")
+_DIR = flags.DEFINE_string("dir", None, "Where the cells' workdirs go: <dir>/<env>/<agent>/seed<k>.")
+_ADDRESS = flags.DEFINE_string("ray_address", "", "Empty: a local Ray; 'auto' or 'ray://host:port': a cluster.")
+_CONCURRENT = flags.DEFINE_integer("max_concurrent", 0, "Cells at a time; 0: what the CPUs hold at threads each.")
+_RETRIES = flags.DEFINE_integer("max_retries", 2, "Retries of a failing cell before it is reported.")
+_GPUS = flags.DEFINE_float("gpus_per_cell", 0.0, "GPUs each cell asks Ray for (with --config device=cuda).")
+flags.mark_flags_as_required(["sweep", "dir"])
+
+
+def _fail(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(seconds)
+    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
+
+
+def main(argv) -> int:
+    if len(argv) > 1:
+        return _fail(f"unexpected arguments: {' '.join(argv[1:])}")
+    from absl import logging
+
+    logging.set_verbosity(logging.WARNING)
+    from launch import sweep_grid
+
+    directory = os.path.abspath(_DIR.value)
+    if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
+        return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
+    try:
+        cells = sweep_grid.expand(_SWEEP.value, directory)
+        sweep_grid.claim(directory, _SWEEP.value)
+    except sweep_grid.SweepError as error:
+        return _fail(str(error))
+    todo = [c for c in cells if sweep_grid.finished(c) is None]
+    print(f"{len(cells)} cells in {directory}: {len(cells) - len(todo)} finished, {len(todo)} to run.", flush=True)
+    if not todo:
+        return 0
+    for cell in todo:
+        cell.config["threads"] = cell.config["threads"] or 1  # torch's default would take every core.
+    threads = max(c.config["threads"] for c in todo)
+    try:
+        ray = _start_ray(threads)
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as error:
+        return _fail(f"cannot reach Ray at {_ADDRESS.value or 'a local instance'}: {str(error).splitlines()[0]}")
+    try:
+        return _run(ray, todo, threads, len(cells) - len(todo), len(cells))
+    finally:
+        ray.shutdown()
+
+
+def _start_ray(threads: int):
+    import ray
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    # Workers import the project by name: the same checkout must sit at this path on every node.
+    env = {"PYTHONPATH": root, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
+    kwargs = {"runtime_env": {"env_vars": {k: v for k, v in env.items() if v}}, "log_to_driver": False}
+    if _ADDRESS.value:
+        ray.init(address=_ADDRESS.value, **kwargs)
+    else:
+        cpus = os.cpu_count() or 1
+        concurrent = _CONCURRENT.value or max(1, cpus // threads)
+        ray.init(num_cpus=concurrent * threads, include_dashboard=False, **kwargs)
+    return ray
+
+
+def _run(ray, todo, threads: int, done: int, total: int) -> int:
+    from launch.sweep_cell import run_cell
+    from launch.train import STOP_FILE
+
+    task = ray.remote(run_cell).options(
+        num_cpus=threads, num_gpus=_GPUS.value, max_retries=_RETRIES.value, retry_exceptions=True
+    )
+    limit = _CONCURRENT.value or len(todo)  # Locally, Ray's CPU count already bounds the cells at a time.
+    start, pending, running, failed = time.time(), list(todo), {}, []
+    try:
+        while pending or running:
+            while pending and len(running) < limit:
+                cell = pending.pop(0)
+                running[task.remote(cell.config)] = cell
+            ready, _ = ray.wait(list(running), num_returns=1)
+            cell = running.pop(ready[0])
+            done += 1
+            elapsed = time.time() - start
+            left = elapsed / (done - (total - len(todo))) * (total - done)
+            where = f"[{done}/{total}, elapsed {_clock(elapsed)}, left ~{_clock(left)}]"
+            try:
+                record = ray.get(ready[0])
+            except Exception as error:  # noqa: BLE001 - a cell's own error never takes the sweep down.
+                cause = getattr(error, "cause", None) or error
+                reason = (str(cause).strip().splitlines() or [type(cause).__name__])[-1]
+                failed.append(cell)
+                print(
+                    f"failed {cell.name} after {_RETRIES.value} retries: {reason}; log: {cell.log} {where}", flush=True
+                )
+                continue
+            last = record["last_eval"].get("eval_return_mean")
+            shown = "-" if last is None else f"{last:.1f}"
+            print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)
+    except KeyboardInterrupt:
+        print(f"Stopping {len(running)} running cell(s) with a checkpoint...", flush=True)
+        for cell in running.values():
+            open(os.path.join(cell.workdir, STOP_FILE), "w").close()
+        try:
+            ray.wait(list(running), num_returns=len(running), timeout=600)
+        except KeyboardInterrupt:
+            pass
+        print("Stopped; rerun the same command to resume.", flush=True)
+        return 130
+    if failed:
+        print(f"{len(failed)} cell(s) failed: {', '.join(c.name for c in failed)}.", flush=True)
+        return 1
+    return 0
+
+
+def _parse_flags(argv):
+    """absl's parser, with a bad flag or sweep file reported in one line instead of a traceback."""
+    sweep_arg = next((a.split("=", 1)[1] for a in argv[1:] if a.startswith("--sweep=")), None)
+    if sweep_arg is not None and not os.path.isfile(sweep_arg):
+        sys.exit(_fail(f"sweep file {sweep_arg} does not exist (e.g. --sweep=sweeps/dmc100k.py)"))
+    try:
+        return flags.FLAGS(argv)
+    except flags.Error as error:
+        message = str(error)
+    except SyntaxError as error:
+        message = f"sweep file {error.filename} has a syntax error at line {error.lineno}: {error.msg}"
+    except (AttributeError, KeyError, TypeError, ValueError, NameError, ImportError) as error:
+        message = str(error.args[0] if error.args else error)
+    sys.exit(_fail(" ".join(message.split())))
+
+
+if __name__ == "__main__":
+    app.run(main, flags_parser=_parse_flags)

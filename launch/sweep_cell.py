@@ -1,0 +1,42 @@
+"""One sweep cell, as a Ray task runs it: `launch.train.train` with its output in the cell's `log.txt`.
+
+Imported by Ray's workers by name, so it holds no Ray code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import time
+from typing import Any
+
+from launch.sweep_grid import CELL_FILE
+
+
+def run_cell(config: dict[str, Any]) -> dict[str, Any]:
+    """Trains (or resumes) one cell; returns its summary. A finished cell writes `cell.json`.
+
+    Raises:
+      whatever training raises: Ray retries the cell, then the sweep reports it.
+    """
+    from launch.train import train
+
+    workdir = config["workdir"]
+    os.makedirs(workdir, exist_ok=True)
+    start = time.time()
+    with open(os.path.join(workdir, "log.txt"), "a") as log, contextlib.redirect_stdout(log):
+        with contextlib.redirect_stderr(log):
+            print(f"--- cell started at {time.strftime('%Y-%m-%d %H:%M:%S')} (pid {os.getpid()})", flush=True)
+            summary = train(config)
+    record = {
+        "steps": summary["steps"],
+        "interrupted": summary["interrupted"],
+        "last_eval": summary["last_eval"],
+        "seconds": time.time() - start,
+    }
+    if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:
+        with open(os.path.join(workdir, CELL_FILE + ".tmp"), "w") as f:
+            json.dump(record, f, indent=2, sort_keys=True)
+        os.replace(os.path.join(workdir, CELL_FILE + ".tmp"), os.path.join(workdir, CELL_FILE))
+    return record

@@ -1,0 +1,180 @@
+"""A sweep file expanded into cells, each checked before any runs; which cells are finished.
+
+A sweep file is a Python file with `get_config()` returning a ConfigDict (as a config
+file, so `--sweep.seeds=...` overrides a field):
+
+    base       a config file, e.g. "configs/smoke.py" (relative to the project's root)
+    envs       task names, e.g. ["dmc:walker-walk", "dmc:cheetah-run"]
+    agents     config parameters: agents or presets, e.g. ["sspg", "sac", "official"]
+    seeds      e.g. [0, 1, 2, 3, 4]
+    overrides  dotted config fields for every cell, e.g. {"num_steps": 100_000, "agent.actor_lr": 1e-3}
+
+A cell is one (env, agent, seed): a training run in `<dir>/<env>/<agent>/seed<k>/`
+with the usual layout. `<dir>/sweep.json` records the sweep's base and overrides; a
+`--dir` holding a sweep with others is refused, while a changed grid (envs, agents,
+seeds) adds cells and leaves the finished ones alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import os
+import tempfile
+from typing import Any
+
+from agents.config import AgentConfigError
+from launch.resolve import ConfigError, resolve_config
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FIELDS = ("base", "envs", "agents", "seeds", "overrides")
+CELL_FILE = "cell.json"  # Written by a cell that ran to its num_steps.
+SWEEP_FILE = "sweep.json"
+
+
+class SweepError(ValueError):
+    """A sweep that cannot run; the message names what to fix."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    """One training run of a sweep."""
+
+    env: str
+    agent: str
+    seed: int
+    workdir: str
+    config: dict[str, Any]  # The cell's config, before resolution (what `launch.train.train` takes).
+
+    @property
+    def name(self) -> str:
+        return f"{self.env} {self.agent} seed {self.seed}"
+
+    @property
+    def log(self) -> str:
+        return os.path.join(self.workdir, "log.txt")
+
+
+def _load_config_file(path: str):
+    name = path if os.path.isabs(path) else os.path.join(ROOT, path)
+    if not os.path.isfile(name):
+        raise SweepError(f"sweep base {path} is not a config file (e.g. base='configs/walker.py').")
+    spec = importlib.util.spec_from_file_location(f"_sweep_base_{abs(hash(name))}", name)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _apply(config, key: str, value) -> None:
+    *parents, leaf = key.split(".")
+    target = config
+    for part in parents:
+        target = target[part]
+    if leaf not in target:
+        raise KeyError(leaf)
+    target[leaf] = value
+
+
+def expand(sweep, directory: str) -> list[Cell]:
+    """Every cell of `sweep` under `directory`, each config checked.
+
+    Raises:
+      SweepError: a misspelt sweep field or override, an unknown env, agent or preset, a bad value.
+    """
+    values = sweep.to_dict() if hasattr(sweep, "to_dict") else dict(sweep)
+    unknown = sorted(set(values) - set(FIELDS))
+    missing = [f for f in FIELDS[:4] if f not in values]
+    if unknown or missing:
+        what = f"unknown field '{unknown[0]}'" if unknown else f"no '{missing[0]}'"
+        raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
+    module = _load_config_file(values["base"])
+    overrides = dict(values.get("overrides") or {})
+    for key in ("envs", "agents", "seeds"):
+        if not values[key] or not isinstance(values[key], (list, tuple)):
+            raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
+    if len(set(values["seeds"])) != len(values["seeds"]):
+        raise SweepError(f"sweep.seeds holds duplicates: {list(values['seeds'])}.")
+    _check_envs(values["envs"])
+    cells = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for env in values["envs"]:
+            for agent in values["agents"]:
+                for seed in values["seeds"]:
+                    workdir = os.path.join(directory, env.replace(":", "_"), str(agent), f"seed{seed}")
+                    config = _cell_config(module, agent, overrides, env, seed, workdir)
+                    if seed == values["seeds"][0]:  # Seeds change no field's validity: check one.
+                        _check(config, os.path.join(scratch, "run"), f"{env} {agent}")
+                    cells.append(Cell(env, str(agent), int(seed), workdir, config))
+    return cells
+
+
+def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workdir: str) -> dict[str, Any]:
+    try:
+        config = module.get_config(agent)
+    except AgentConfigError as error:
+        raise SweepError(f"sweep agent {agent!r}: {error}") from None
+    for key, value in overrides.items():
+        try:
+            _apply(config, key, value)
+        except (KeyError, AttributeError):
+            raise SweepError(f"sweep override {key!r} is not a config field (see configs/base.py).") from None
+        except (TypeError, ValueError) as error:
+            raise SweepError(f"sweep override {key}={value!r}: {error}") from None
+    config.env, config.seed, config.workdir, config.progress = env, int(seed), workdir, False
+    return config.to_dict()
+
+
+def _check(config: dict[str, Any], scratch_workdir: str, where: str) -> None:
+    try:
+        resolve_config({**config, "workdir": scratch_workdir})
+    except ConfigError as error:
+        raise SweepError(f"cell {where}: {error}") from None
+
+
+def _check_envs(envs) -> None:
+    import environments
+
+    for env in envs:
+        try:
+            environments.make(env, seed=0).close()
+        except ValueError as error:
+            raise SweepError(f"sweep env {env!r}: {error}") from None
+
+
+def identity(sweep) -> dict[str, Any]:
+    """What makes a sweep the same sweep: its base and overrides (not its grid)."""
+    values = sweep.to_dict() if hasattr(sweep, "to_dict") else dict(sweep)
+    return json.loads(json.dumps({"base": values["base"], "overrides": values.get("overrides") or {}}))
+
+
+def claim(directory: str, sweep) -> None:
+    """Records the sweep in `directory`, or refuses a directory that holds another sweep's cells."""
+    path = os.path.join(directory, SWEEP_FILE)
+    mine = identity(sweep)
+    if os.path.exists(path):
+        with open(path) as f:
+            theirs = json.load(f)
+        if theirs != mine:
+            raise SweepError(
+                f"{directory} holds another sweep's cells (its {SWEEP_FILE}: {theirs}); "
+                "choose another --dir, or delete that one to start over."
+            )
+        return
+    if os.path.isdir(directory) and os.listdir(directory):
+        raise SweepError(f"{directory} is not empty and holds no {SWEEP_FILE}: choose another --dir.")
+    os.makedirs(directory, exist_ok=True)
+    with open(path + ".tmp", "w") as f:
+        json.dump(mine, f, indent=2, sort_keys=True)
+    os.replace(path + ".tmp", path)
+
+
+def finished(cell: Cell) -> dict[str, Any] | None:
+    """The cell's record if it ran to its `num_steps`, else None."""
+    path = os.path.join(cell.workdir, CELL_FILE)
+    try:
+        with open(path) as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        return None
+    return record if record.get("steps", -1) >= cell.config["num_steps"] else None

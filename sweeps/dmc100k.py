@@ -1,0 +1,26 @@
+"""The state-based DMC-100k benchmark: six tasks, SSPG and SAC, 5 seeds, 100k environment steps.
+
+    python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k
+
+Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate
+environment; each agent's defaults as shipped, no per-task tuning.
+"""
+
+from ml_collections import config_dict
+
+
+def get_config():
+    sweep = config_dict.ConfigDict()
+    sweep.base = "configs/walker.py"
+    sweep.envs = [
+        "dmc:finger-spin",
+        "dmc:cartpole-swingup",
+        "dmc:reacher-easy",
+        "dmc:cheetah-run",
+        "dmc:walker-walk",
+        "dmc:ball_in_cup-catch",
+    ]
+    sweep.agents = ["sspg", "sac"]
+    sweep.seeds = [0, 1, 2, 3, 4]
+    sweep.overrides = {"num_steps": 100_000, "eval_every": 10_000, "eval_episodes": 10, "checkpoint_every": 10_000}
+    return sweep

@@ -1,0 +1,16 @@
+"""A seconds-long sweep for tests and a first look.
+
+    python launch/sweep.py --sweep=sweeps/smoke.py --dir=/tmp/smoke-sweep
+"""
+
+from ml_collections import config_dict
+
+
+def get_config():
+    sweep = config_dict.ConfigDict()
+    sweep.base = "configs/smoke.py"
+    sweep.envs = ["dmc:cartpole-swingup", "dmc:point_reach-easy"]
+    sweep.agents = ["sspg", "sac"]
+    sweep.seeds = [0, 1]
+    sweep.overrides = {"num_steps": 300, "eval_every": 150, "checkpoint_every": 100}
+    return sweep
