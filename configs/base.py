@@ -74,6 +74,11 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
       num_steps: environment steps to train for.
     """
     variant = variant or "sspg"
+    if variant not in PRESETS and variant not in registry.AGENTS:
+        raise ValueError(
+            f"Unknown config variant {variant!r}: expected an agent ({', '.join(registry.AGENTS)}) "
+            f"or a preset ({', '.join(PRESETS)})."
+        )
     config = config_dict.ConfigDict()
     config.name = name if variant in ("sspg", "") else f"{name}-{variant}"
     config.env = env

@@ -81,12 +81,28 @@ def _start_ray(threads: int):
     env = {"PYTHONPATH": root, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
     kwargs = {"runtime_env": {"env_vars": {k: v for k, v in env.items() if v}}, "log_to_driver": False}
     if _ADDRESS.value:
+        _probe(_ADDRESS.value)
         ray.init(address=_ADDRESS.value, **kwargs)
     else:
         cpus = os.cpu_count() or 1
         concurrent = _CONCURRENT.value or max(1, cpus // threads)
         ray.init(num_cpus=concurrent * threads, include_dashboard=False, **kwargs)
     return ray
+
+
+def _probe(address: str, timeout: float = 5.0) -> None:
+    """Fails fast on a host:port that does not answer (ray.init would retry for minutes)."""
+    import socket
+
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"expected 'auto', 'host:port' or 'ray://host:port', got {address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as error:
+        raise ConnectionError(f"{host}:{port} does not answer ({error.strerror or error})") from None
 
 
 def _run(ray, todo, threads: int, done: int, total: int) -> int:

@@ -7,7 +7,7 @@ file, so `--sweep.seeds=...` overrides a field):
     envs       task names, e.g. ["dmc:walker-walk", "dmc:cheetah-run"]
     agents     config parameters: agents or presets, e.g. ["sspg", "sac", "official"]
     seeds      e.g. [0, 1, 2, 3, 4]
-    overrides  dotted config fields for every cell, e.g. {"num_steps": 100_000, "agent.actor_lr": 1e-3}
+    overrides  config fields for every cell, nested as the config: {"num_steps": 100_000, "agent": {"actor_lr": 1e-3}}
 
 A cell is one (env, agent, seed): a training run in `<dir>/<env>/<agent>/seed<k>/`
 with the usual layout. `<dir>/sweep.json` records the sweep's base and overrides; a
@@ -89,7 +89,7 @@ def expand(sweep, directory: str) -> list[Cell]:
         what = f"unknown field '{unknown[0]}'" if unknown else f"no '{missing[0]}'"
         raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
     module = _load_config_file(values["base"])
-    overrides = dict(values.get("overrides") or {})
+    overrides = _flat(values.get("overrides") or {})
     for key in ("envs", "agents", "seeds"):
         if not values[key] or not isinstance(values[key], (list, tuple)):
             raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
@@ -109,10 +109,20 @@ def expand(sweep, directory: str) -> list[Cell]:
     return cells
 
 
+def _flat(values: dict, prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for key, value in values.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
+
+
 def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workdir: str) -> dict[str, Any]:
     try:
         config = module.get_config(agent)
-    except AgentConfigError as error:
+    except (AgentConfigError, ValueError) as error:
         raise SweepError(f"sweep agent {agent!r}: {error}") from None
     for key, value in overrides.items():
         try:

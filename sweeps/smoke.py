@@ -1,6 +1,6 @@
 """A seconds-long sweep for tests and a first look.
 
-    python launch/sweep.py --sweep=sweeps/smoke.py --dir=/tmp/smoke-sweep
+python launch/sweep.py --sweep=sweeps/smoke.py --dir=/tmp/smoke-sweep
 """
 
 from ml_collections import config_dict

@@ -1,0 +1,218 @@
+"""Sweeps on a real local Ray: a 2 x 2 x 2 grid and its table, reruns, a killed cell, a failing cell, bad input."""
+
+import csv
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from launch import checkpoints
+from launch.train import train
+from tests.fakes import smoke_config
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SWEEP = os.path.join(ROOT, "launch", "sweep.py")
+GRID = ("dmc:cartpole-swingup", "dmc:point_reach-easy"), ("sspg", "sac"), (0, 1)
+
+
+def _sweep(*args, timeout=300):
+    cmd = [sys.executable, SWEEP, *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+def _sweep_file(tmp_path, name="sweep.py", **fields):
+    values = {"base": "configs/smoke.py", "envs": ["dmc:cartpole-swingup"], "agents": ["sspg"], "seeds": [0]}
+    values.update(fields)
+    body = "\n".join(f"    sweep.{k} = {v!r}" for k, v in values.items())
+    path = tmp_path / name
+    path.write_text(
+        f"from ml_collections import config_dict\n\n\ndef get_config():\n"
+        f"    sweep = config_dict.ConfigDict()\n{body}\n    return sweep\n"
+    )
+    return str(path)
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def smoke_sweep(tmp_path_factory):
+    directory = str(tmp_path_factory.mktemp("sweep") / "out")
+    done = _sweep("--sweep=sweeps/smoke.py", f"--dir={directory}")
+    assert done.returncode == 0, done.stdout + done.stderr
+    return directory, done.stdout
+
+
+def _cell(directory, env, agent, seed):
+    return os.path.join(directory, env.replace(":", "_"), agent, f"seed{seed}")
+
+
+def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
+    directory, out = smoke_sweep
+    envs, agents, seeds = GRID
+    for env in envs:
+        for agent in agents:
+            for seed in seeds:
+                cell = _cell(directory, env, agent, seed)
+                with open(os.path.join(cell, "cell.json")) as f:
+                    assert json.load(f)["steps"] == 300
+                with open(os.path.join(cell, "config.json")) as f:
+                    config = json.load(f)
+                assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)
+                assert int(_rows(os.path.join(cell, "metrics", "eval.csv"))[-1]["step"]) == 300
+                assert f"done {env} {agent} seed {seed}: eval return" in out
+    assert "[8/8, elapsed" in out
+
+
+def _by_hand(values):
+    values = np.sort(values)
+    cut = int(np.floor(0.25 * len(values)))
+    return values.mean(), values[cut : len(values) - cut].mean()  # Mean and IQM (25% trimmed from each end).
+
+
+def test_the_table_holds_the_numbers_of_the_csvs(smoke_sweep, tmp_path):
+    directory, _ = smoke_sweep
+    out = str(tmp_path / "results")
+    done = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "eval", "table.py"), directory, "--out", out],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    table = open(out + ".md").read()
+    assert os.path.getsize(out + ".png") > 0
+    envs, agents, seeds = GRID
+    finals = {}
+    for env in envs:
+        for agent in agents:
+            finals[env, agent] = np.array(
+                [
+                    float(
+                        _rows(os.path.join(_cell(directory, env, agent, s), "metrics", "eval.csv"))[-1][
+                            "eval_return_mean"
+                        ]
+                    )
+                    for s in seeds
+                ]
+            )
+            mean, iqm = _by_hand(finals[env, agent])
+            section = table[table.index(f"### {env} at 300 steps") :]
+            row = re.search(rf"\| {agent} \| 2 \| (\S+) \[(\S+), (\S+)\] \| (\S+) \[", section)
+            assert row, section
+            assert float(row.group(1)) == pytest.approx(mean, rel=5e-3, abs=1e-3)
+            assert float(row.group(2)) <= float(row.group(1)) <= float(row.group(3))
+            assert float(row.group(4)) == pytest.approx(iqm, rel=5e-3, abs=1e-3)
+    aggregate = table[table.index("### Aggregate over 2 tasks") :]
+    for agent in agents:
+        normalised = [finals[env, agent] / max(finals[env, a].mean() for a in agents) for env in envs]
+        mean, _ = _by_hand(np.concatenate(normalised))
+        row = re.search(rf"\| {agent} \| 2 x 2 \| (\S+) \[", aggregate)
+        assert float(row.group(1)) == pytest.approx(mean, abs=1e-3)
+
+
+def test_a_rerun_leaves_finished_cells_untouched(smoke_sweep):
+    directory, _ = smoke_sweep
+    before = {}
+    for root, _, files in os.walk(directory):
+        for name in files:
+            before[os.path.join(root, name)] = os.stat(os.path.join(root, name)).st_mtime_ns
+    done = _sweep("--sweep=sweeps/smoke.py", f"--dir={directory}")
+    assert done.returncode == 0, done.stderr
+    assert "8 cells" in done.stdout and "8 finished, 0 to run" in done.stdout
+    after = {p: os.stat(p).st_mtime_ns for p in before}
+    assert after == before
+
+
+def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
+    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100}
+    sweep = _sweep_file(tmp_path, overrides=overrides)
+    directory = str(tmp_path / "out")
+    proc = subprocess.Popen(
+        [sys.executable, SWEEP, f"--sweep={sweep}", f"--dir={directory}", "--max_retries=2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    cell = _cell(directory, "dmc:cartpole-swingup", "sspg", 0)
+    deadline, killed = time.time() + 240, False
+    while time.time() < deadline and proc.poll() is None:
+        found = checkpoints.list_checkpoints(os.path.join(cell, "checkpoints"))
+        if found and int(os.path.basename(found[-1])[5:-3]) >= 500:
+            pid = int(open(os.path.join(cell, ".lock")).read().split()[0])
+            os.kill(pid, signal.SIGKILL)  # The Ray worker running the cell.
+            killed = True
+            break
+        time.sleep(0.05)
+    out, err = proc.communicate(timeout=300)
+    assert killed, "the cell finished before it could be killed"
+    assert proc.returncode == 0, out + err
+    assert open(os.path.join(cell, "log.txt")).read().count("--- cell started") == 2
+    straight = train(smoke_config(tmp_path / "straight", **overrides))
+    a = _rows(os.path.join(straight["workdir"], "metrics", "eval.csv"))
+    b = _rows(os.path.join(cell, "metrics", "eval.csv"))
+    assert [(r["step"], r["eval_return_mean"]) for r in a] == [(r["step"], r["eval_return_mean"]) for r in b]
+
+
+def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_path):
+    sweep = _sweep_file(tmp_path, seeds=[0, 1], overrides={"num_steps": 200, "checkpoint_every": 100})
+    directory = str(tmp_path / "out")
+    bad = _cell(directory, "dmc:cartpole-swingup", "sspg", 1)
+    os.makedirs(bad)
+    open(os.path.join(bad, "checkpoints"), "w").close()  # Its checkpoints cannot be written.
+    # The directory is the sweep's: claim it as this sweep would, before blocking one cell.
+    from ml_collections import config_dict
+
+    from launch import sweep_grid
+
+    spec = config_dict.ConfigDict(
+        {"base": "configs/smoke.py", "overrides": {"num_steps": 200, "checkpoint_every": 100}}
+    )
+    with open(os.path.join(directory, "sweep.json"), "w") as f:
+        json.dump(sweep_grid.identity(spec), f)
+    done = _sweep(f"--sweep={sweep}", f"--dir={directory}", "--max_retries=1")
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "failed dmc:cartpole-swingup sspg seed 1 after 1 retries" in done.stdout
+    assert f"log: {os.path.join(bad, 'log.txt')}" in done.stdout
+    assert open(os.path.join(bad, "log.txt")).read().count("--- cell started") == 2
+    assert os.path.exists(os.path.join(_cell(directory, "dmc:cartpole-swingup", "sspg", 0), "cell.json"))
+
+
+BAD_SWEEPS = [
+    ({"seed": [0]}, "unknown field 'seed'"),
+    ({"envs": ["dmc:walker-wlak"]}, "dmc:walker-walk"),
+    ({"agents": ["offical"]}, "offical"),
+    ({"overrides": {"num_stepz": 10}}, "sweep override 'num_stepz' is not a config field"),
+    ({"overrides": {"agent": {"tau": 5.0}}}, "agent.tau must be in (0, 1]"),
+    ({"overrides": {"agent": {"alhpa": 0.1}}}, "sweep override 'agent.alhpa' is not a config field"),
+    ({"seeds": [0, 0]}, "duplicates"),
+]
+
+
+@pytest.mark.parametrize("fields,fragment", BAD_SWEEPS)
+def test_bad_sweeps_are_one_line_before_any_cell_starts(tmp_path, fields, fragment):
+    directory = tmp_path / "out"
+    done = _sweep(f"--sweep={_sweep_file(tmp_path, **fields)}", f"--dir={directory}")
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:"), done.stderr
+    assert fragment in lines[0]
+    assert not directory.exists()
+
+
+def test_a_dir_of_another_sweep_and_an_unreachable_cluster_are_refused(smoke_sweep, tmp_path):
+    directory, _ = smoke_sweep
+    other = _sweep_file(tmp_path, overrides={"num_steps": 400})
+    done = _sweep(f"--sweep={other}", f"--dir={directory}")
+    assert done.returncode == 2 and "holds another sweep's cells" in done.stderr.splitlines()[-1]
+    done = _sweep(f"--sweep={other}", f"--dir={tmp_path / 'new'}", "--ray_address=127.0.0.1:1")
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and lines[-1].startswith("error: cannot reach Ray at 127.0.0.1:1"), done.stderr
