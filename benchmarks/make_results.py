@@ -60,6 +60,57 @@ def _block(path: str) -> str:
         return "```\n" + f.read().rstrip() + "\n```\n"
 
 
+def _fidelity(root: str) -> list[str]:
+    """The fidelity rerun: the paper's and the authors' SSPG beside our default, from the logs."""
+    import numpy as np
+
+    from benchmarks.fidelity_table import _train_stats, table
+    from eval.plot import aggregate, find_runs, load_groups
+
+    subprocess.run(
+        [sys.executable, os.path.join(ROOT, "eval", "plot.py"), root, "--out", os.path.join(root, "curves.png")],
+        check=True,
+        capture_output=True,
+    )
+    runs = find_runs([root])
+    groups, stats = load_groups(runs), _train_stats(runs)
+    at_bound = {}
+    for (_, label), entry in stats.items():
+        at_bound.setdefault(label, []).extend(entry["at"])
+    bound = "; ".join(f"{a}: {np.mean(v):.0%}" for a, v in sorted(at_bound.items()) if v)
+    reading = []
+    for env in sorted({e for e, _ in groups}):
+        finals = {a: aggregate(seeds)[1][-1] for (e, a), seeds in groups.items() if e == env}
+        best = max(finals, key=finals.get)
+        others = ", ".join(f"{a} {v:.1f}" for a, v in sorted(finals.items()) if a != best)
+        reading.append(f"on {env}, {best} ends highest ({finals[best]:.1f}; {others})")
+    tasks = {"gym:InvertedPendulum-v5", "dmc:cartpole-swingup", "gym:Hopper-v5"}
+    missing = sorted(tasks - {e for e, _ in groups})
+    return [
+        "## Fidelity: the paper's and the authors' SSPG, rerun under the authors' settings\n",
+        "Four readings of SSPG, every setting as each ships (no learning-rate change, start_steps 10000, "
+        "updates from the 257th transition): `sspg:official` (`--config=...:official`, the authors' code: "
+        "closed-form entropy, their `-log_pi * Q.detach()` actor with `log(1 - tanh^2 + 1e-6)`, log-std "
+        "clamped to [-20, 2]); `sspg:paper` (closed-form entropy, reparameterised eq. 14, eq. 15); `sspg` (our "
+        "default: the sample entropy of the tanh policy); `sspg:tanh-gaussian` (the default with the closed-form "
+        "entropy and log-std squashed by tanh into [-5, 2], the `log_std_bound` switch). 3 seeds each; "
+        "deterministic evaluation (`tanh(mu)`, 5 episodes) on a separate environment, beside the paper's own "
+        "metric, the return of the last training episode. Log-std is the batch mean at the end and the fraction "
+        "of dimensions at the upper bound 2. Regenerate: `bash benchmarks/run_fidelity.sh` (a finished seed is "
+        "skipped), then this script. Logs: `benchmarks/results/fidelity/`.\n",
+        table(root),
+        "Reading, from the table: "
+        + "; ".join(reading)
+        + ". "
+        + f"Fraction of log-std dimensions at the upper bound at the end, over every task and seed: {bound}. "
+        "Where the official and paper rows sit far below the default, the published code's and the "
+        "paper's settings do not reproduce the paper's results here."
+        + (f" Not yet run: {', '.join(missing)} (the campaign continues from these logs)." if missing else "")
+        + "\n",
+        "![fidelity curves](benchmarks/results/fidelity/curves.png)\n",
+    ]
+
+
 def main() -> None:
     sys.path.insert(0, ROOT)
     parts = [
@@ -117,6 +168,9 @@ def main() -> None:
             table(variant),
             "![learning curves, closed-form entropy](benchmarks/results/learn_sspg_gaussian_entropy/curves.png)\n",
         ]
+    fidelity = os.path.join(RESULTS, "fidelity")
+    if os.path.isdir(fidelity):
+        parts += _fidelity(fidelity)
     for name, title, command, *note in SECTIONS:
         path = os.path.join(RESULTS, f"{name}.txt")
         if os.path.exists(path):

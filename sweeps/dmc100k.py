@@ -10,17 +10,17 @@ from ml_collections import config_dict
 
 
 def get_config():
-    sweep = config_dict.ConfigDict()
+    sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
     sweep.base = "configs/walker.py"
-    sweep.envs = [
+    sweep.envs = (
         "dmc:finger-spin",
         "dmc:cartpole-swingup",
         "dmc:reacher-easy",
         "dmc:cheetah-run",
         "dmc:walker-walk",
         "dmc:ball_in_cup-catch",
-    ]
-    sweep.agents = ["sspg", "sac"]
-    sweep.seeds = [0, 1, 2, 3, 4]
+    )
+    sweep.agents = ("sspg", "sac")
+    sweep.seeds = (0, 1, 2, 3, 4)
     sweep.overrides = {"num_steps": 100_000, "eval_every": 10_000, "eval_episodes": 10, "checkpoint_every": 10_000}
     return sweep
