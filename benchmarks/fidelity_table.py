@@ -11,7 +11,6 @@ upper bound 2), and the largest |mu| any update logged.
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 
@@ -20,15 +19,26 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from eval.plot import agent_label, aggregate, find_runs, load_groups  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
+from launch.resolve import read_config_json  # noqa: E402
 
 ORDER = ["sspg:official", "sspg:paper", "sspg", "sspg:tanh-gaussian"]
+
+
+def finished_runs(root: str) -> list[str]:
+    """The runs under `root` whose evaluations reach their `num_steps` (a run in progress is left out)."""
+    done = []
+    for run in find_runs([root]):
+        config = read_config_json(run)
+        _, rows = read_rows(os.path.join(run, "metrics", "eval.csv"))
+        if config and rows and int(float(rows[-1]["step"])) >= config["num_steps"]:
+            done.append(run)
+    return done
 
 
 def _train_stats(runs: list[str]) -> dict[tuple[str, str], dict[str, list[float]]]:
     stats: dict[tuple[str, str], dict[str, list[float]]] = {}
     for run in runs:
-        with open(os.path.join(run, "config.json")) as f:
-            config = json.load(f)
+        config = read_config_json(run)
         _, rows = read_rows(os.path.join(run, "metrics", "train.csv"))
         if not rows:
             continue
@@ -43,7 +53,7 @@ def _train_stats(runs: list[str]) -> dict[tuple[str, str], dict[str, list[float]
 
 
 def table(root: str) -> str:
-    runs = find_runs([root])
+    runs = finished_runs(root)
     groups, stats = load_groups(runs), _train_stats(runs)
     lines = [
         "| env | variant | seeds | steps | eval return at the end | best eval mean | last training episode "

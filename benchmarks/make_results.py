@@ -64,15 +64,15 @@ def _fidelity(root: str) -> list[str]:
     """The fidelity rerun: the paper's and the authors' SSPG beside our default, from the logs."""
     import numpy as np
 
-    from benchmarks.fidelity_table import _train_stats, table
-    from eval.plot import aggregate, find_runs, load_groups
+    from benchmarks.fidelity_table import _train_stats, finished_runs, table
+    from eval.plot import aggregate, load_groups
 
     subprocess.run(
         [sys.executable, os.path.join(ROOT, "eval", "plot.py"), root, "--out", os.path.join(root, "curves.png")],
         check=True,
         capture_output=True,
     )
-    runs = find_runs([root])
+    runs = finished_runs(root)
     groups, stats = load_groups(runs), _train_stats(runs)
     at_bound = {}
     for (_, label), entry in stats.items():

@@ -11,7 +11,6 @@ evaluation steps all seeds share.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from collections import defaultdict
@@ -20,6 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from launch.loggers import read_rows  # noqa: E402
+from launch.resolve import CONFIG_JSON, read_config_json  # noqa: E402
 
 
 class RunError(ValueError):
@@ -35,7 +35,7 @@ def find_runs(paths: list[str]) -> list[str]:
         found = [
             root
             for root, _, files in os.walk(path)
-            if "config.json" in files and os.path.exists(os.path.join(root, "metrics", "eval.csv"))
+            if CONFIG_JSON in files and os.path.exists(os.path.join(root, "metrics", "eval.csv"))
         ]
         if not found:
             raise RunError(f"{path} holds no run: expected config.json and metrics/eval.csv in it or below it.")
@@ -53,8 +53,9 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
     """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files."""
     groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
     for run in runs:
-        with open(os.path.join(run, "config.json")) as f:
-            config = json.load(f)
+        config = read_config_json(run)
+        if config is None:
+            raise RunError(f"{run}/config.json is unreadable: rerun the run, or remove it from the folder.")
         _, rows = read_rows(os.path.join(run, "metrics", "eval.csv"))
         if not rows:
             continue

@@ -8,8 +8,10 @@ agent's own business (`agents.registry.resolve`). Nothing here names an agent.
 from __future__ import annotations
 
 import datetime
+import json
 import math
 import os
+from collections.abc import Callable
 from typing import Any
 
 from agents import registry
@@ -78,6 +80,36 @@ def check_workdir(workdir: str) -> None:
         raise ConfigError(
             f"workdir {workdir} cannot be written ({parent} is read-only): choose another --config.workdir."
         )
+
+
+CONFIG_JSON = "config.json"  # A run's resolved config, beside its metrics.
+
+
+def read_config_json(workdir: str, warn: Callable[[str], None] | None = None) -> dict[str, Any] | None:
+    """A run's saved config; None when there is none, or (with `warn` told) when it is unreadable."""
+    path = os.path.join(workdir, CONFIG_JSON)
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path) as f:
+            saved = json.load(f)
+        if isinstance(saved, dict):
+            return saved
+    except (OSError, ValueError, UnicodeDecodeError):
+        pass
+    if warn is not None:
+        warn(f"warning: {path} is unreadable; it is rewritten (a checkpoint, if any, is still checked).")
+    return None
+
+
+def write_config_json(workdir: str, cfg: dict[str, Any]) -> None:
+    """Writes a run's resolved config atomically."""
+    path = os.path.join(workdir, CONFIG_JSON)
+    with open(path + ".tmp", "w") as f:
+        json.dump(cfg, f, indent=2, sort_keys=True)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(path + ".tmp", path)
 
 
 def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:

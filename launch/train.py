@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import os
 import signal
 import sys
@@ -73,7 +72,7 @@ def setup(config) -> Run:
         checkpoints.remove_stale(ckpt_dir)
         with contextlib.suppress(FileNotFoundError):
             os.remove(os.path.join(workdir, STOP_FILE))  # A stop request of an earlier run.
-        saved = _read_config_json(workdir)
+        saved = resolve.read_config_json(workdir, warn=print)
         if saved is not None:
             resolve.check_same_run(saved, cfg, workdir)
         latest = None
@@ -112,31 +111,6 @@ def setup(config) -> Run:
     return Run(state, workdir, agent.evaluation_actor(), None if latest is None else latest["path"], lock)
 
 
-def _read_config_json(workdir: str) -> dict[str, Any] | None:
-    """The saved config, or None when there is none or it is unreadable (it is rewritten from this run's)."""
-    path = os.path.join(workdir, "config.json")
-    if not os.path.exists(path):
-        return None
-    try:
-        with open(path) as f:
-            saved = json.load(f)
-        if isinstance(saved, dict):
-            return saved
-    except (OSError, ValueError, UnicodeDecodeError):
-        pass
-    print(f"warning: {path} is unreadable; it is rewritten (a checkpoint, if any, is still checked).", flush=True)
-    return None
-
-
-def _write_config_json(workdir: str, cfg: dict[str, Any]) -> None:
-    path = os.path.join(workdir, "config.json")
-    with open(path + ".tmp", "w") as f:
-        json.dump(cfg, f, indent=2, sort_keys=True)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(path + ".tmp", path)
-
-
 def train(config) -> dict[str, Any]:
     """Trains the configured agent; resumes from the workdir's latest checkpoint if any.
 
@@ -171,7 +145,7 @@ class _Trainer:
 
     def train(self) -> dict[str, Any]:
         state, cfg = self.state, self.cfg
-        _write_config_json(self.run.workdir, cfg)
+        resolve.write_config_json(self.run.workdir, cfg)
         if self.run.resumed_from is not None:
             self.progress.write(
                 f"Resumed {self.run.workdir} from {self.run.resumed_from} at step {state.loop.total_steps}."
