@@ -27,6 +27,18 @@ SECTIONS = [
         "1.41x-1.55x on walker-walk) are kept in `benchmarks/results/throughput_session_runs.txt`.",
     ),
     (
+        "throughput_after_structure",
+        "Training throughput after the restructure (agents own their configs, launch split, the finiteness guard)",
+        "bash benchmarks/record.sh throughput_after_structure python benchmarks/throughput.py --rounds 72",
+        "The throughput benchmark drives agents without `launch.train`'s hooks; the guard's cost is measured "
+        "separately below.",
+    ),
+    (
+        "guard_cost",
+        "What the finiteness guard costs a training step",
+        "bash benchmarks/record.sh guard_cost python benchmarks/guard_cost.py --rounds 40",
+    ),
+    (
         "throughput_repeat",
         "Training throughput, a second run of the same benchmark",
         "bash benchmarks/record.sh throughput_repeat python benchmarks/throughput.py --rounds 72",
