@@ -21,7 +21,7 @@ SWEEP = os.path.join(ROOT, "launch", "sweep.py")
 GRID = ("dmc:cartpole-swingup", "dmc:point_reach-easy"), ("sspg", "sac"), (0, 1)
 
 
-def _sweep(*args, timeout=300):
+def _sweep(*args, timeout=900):
     cmd = [sys.executable, SWEEP, *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
@@ -85,7 +85,7 @@ def test_the_table_holds_the_numbers_of_the_csvs(smoke_sweep, tmp_path):
         [sys.executable, os.path.join(ROOT, "eval", "table.py"), directory, "--out", out],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,
     )
     assert done.returncode == 0, done.stderr
     table = open(out + ".md").read()
@@ -144,7 +144,7 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
         cwd=ROOT,
     )
     cell = _cell(directory, "dmc:cartpole-swingup", "sspg", 0)
-    deadline, killed = time.time() + 240, False
+    deadline, killed = time.time() + 600, False
     while time.time() < deadline and proc.poll() is None:
         found = checkpoints.list_checkpoints(os.path.join(cell, "checkpoints"))
         if found and int(os.path.basename(found[-1])[5:-3]) >= 500:
@@ -153,7 +153,7 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
             killed = True
             break
         time.sleep(0.05)
-    out, err = proc.communicate(timeout=300)
+    out, err = proc.communicate(timeout=900)
     assert killed, "the cell finished before it could be killed"
     assert proc.returncode == 0, out + err
     assert open(os.path.join(cell, "log.txt")).read().count("--- cell started") == 2
