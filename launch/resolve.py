@@ -114,7 +114,7 @@ def write_config_json(workdir: str, cfg: dict[str, Any]) -> None:
 
 def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:
     """Refuses to continue `saved`'s run with `cfg` if they differ beyond `RESUMABLE_CHANGES`."""
-    saved, cfg = _flat(saved), _flat(cfg)
+    saved, cfg = flatten(saved), flatten(cfg)
     for key in sorted(set(saved) | set(cfg)):
         if key in RESUMABLE_CHANGES or key == "workdir":
             continue
@@ -125,11 +125,12 @@ def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> No
             )
 
 
-def _flat(cfg: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(cfg: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as one dict of dotted keys: `{"agent": {"tau": 1}}` -> `{"agent.tau": 1}`."""
     out = {}
     for key, value in cfg.items():
         if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
+            out.update(flatten(value, f"{prefix}{key}."))
         else:
             out[prefix + key] = value
     return out

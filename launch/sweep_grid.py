@@ -25,7 +25,8 @@ import tempfile
 from typing import Any
 
 from agents.config import AgentConfigError
-from launch.resolve import ConfigError, resolve_config
+from configs import base
+from launch.resolve import ConfigError, flatten, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIELDS = ("base", "envs", "agents", "seeds", "overrides")
@@ -66,16 +67,6 @@ def _load_config_file(path: str):
     return module
 
 
-def _apply(config, key: str, value) -> None:
-    *parents, leaf = key.split(".")
-    target = config
-    for part in parents:
-        target = target[part]
-    if leaf not in target:
-        raise KeyError(leaf)
-    target[leaf] = value
-
-
 def expand(sweep, directory: str) -> list[Cell]:
     """Every cell of `sweep` under `directory`, each config checked.
 
@@ -89,7 +80,7 @@ def expand(sweep, directory: str) -> list[Cell]:
         what = f"unknown field '{unknown[0]}'" if unknown else f"no '{missing[0]}'"
         raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
     module = _load_config_file(values["base"])
-    overrides = _flat(values.get("overrides") or {})
+    overrides = flatten(values.get("overrides") or {})
     for key in ("envs", "agents", "seeds"):
         if not values[key] or not isinstance(values[key], (list, tuple)):
             raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
@@ -109,16 +100,6 @@ def expand(sweep, directory: str) -> list[Cell]:
     return cells
 
 
-def _flat(values: dict, prefix: str = "") -> dict[str, Any]:
-    out = {}
-    for key, value in values.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[prefix + key] = value
-    return out
-
-
 def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workdir: str) -> dict[str, Any]:
     try:
         config = module.get_config(agent)
@@ -126,7 +107,7 @@ def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workd
         raise SweepError(f"sweep agent {agent!r}: {error}") from None
     for key, value in overrides.items():
         try:
-            _apply(config, key, value)
+            base.apply(config, {key: value})  # The config is locked: a field it lacks raises.
         except (KeyError, AttributeError):
             raise SweepError(f"sweep override {key!r} is not a config field (see configs/base.py).") from None
         except (TypeError, ValueError) as error:
