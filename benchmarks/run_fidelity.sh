@@ -6,6 +6,7 @@
 #   sspg           SSPG's defaults (sample entropy of the tanh policy)
 #   tanh-gaussian  the defaults with the closed-form entropy and log-std squashed by tanh
 #   bash benchmarks/run_fidelity.sh [tasks...]     # default: ip cartpole hopper
+#   LANES=1 bash benchmarks/run_fidelity.sh hopper  # one lane, leaving a core free
 # A finished seed is skipped, an unfinished one resumes; logs in benchmarks/results/fidelity/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,15 +31,15 @@ for task in "${tasks[@]}"; do
     done
   done
 done
+lanes=${LANES:-2}
 lane() {
   local i
-  for ((i = $1; i < ${#jobs[@]}; i += 2)); do
+  for ((i = $1; i < ${#jobs[@]}; i += lanes)); do
     read -r task variant seed <<<"${jobs[$i]}"
     # shellcheck disable=SC2046
     python benchmarks/learn.py --env "${env[$task]}" --steps "${steps[$task]}" --eval-every "${every[$task]}" \
       --seeds "$seed" --out "$out" $(variant_args "$variant") >>"$out/logs/$task-$variant.log" 2>&1
   done
 }
-lane 0 &
-lane 1 &
+for ((l = 0; l < lanes; l++)); do lane "$l" & done
 wait
