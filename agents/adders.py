@@ -18,6 +18,7 @@ import collections
 
 import dm_env
 import numpy as np
+import torch
 
 from agents.core import Adder
 from agents.replay import ReplayBuffer
@@ -26,12 +27,13 @@ from agents.replay import ReplayBuffer
 class NStepTransitionAdder(Adder):
     """Writes n-step transitions; each observation is written to replay once."""
 
-    def __init__(self, replay: ReplayBuffer, n_step: int = 1, gamma: float = 0.99):
+    def __init__(self, replay: ReplayBuffer, n_step: int = 1, gamma: float = 0.99, *, lane: int = 0):
         if n_step < 1:
             raise ValueError(f"n_step must be >= 1, got {n_step}.")
         self._replay = replay
         self._n = n_step
         self._gamma = gamma
+        self._lane = lane  # The replay lane of this adder's seed.
         self._pending: collections.deque = collections.deque()  # (slot, action, reward, discount)
         self._slot: int | None = None  # Slot of the latest observation.
 
@@ -41,12 +43,12 @@ class NStepTransitionAdder(Adder):
 
     def add_first(self, timestep: dm_env.TimeStep) -> None:
         self.reset()
-        self._slot = self._replay.add_observation(timestep.observation)
+        self._slot = self._replay.add_observation(timestep.observation, self._lane)
 
     def add(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
         if self._slot is None:
             raise RuntimeError("Adder.add() before add_first(): each episode starts with its FIRST timestep.")
-        next_slot = self._replay.add_observation(next_timestep.observation)
+        next_slot = self._replay.add_observation(next_timestep.observation, self._lane)
         self._pending.append((self._slot, action, float(next_timestep.reward), float(next_timestep.discount)))
         self._slot = next_slot
         if len(self._pending) == self._n:
@@ -56,10 +58,19 @@ class NStepTransitionAdder(Adder):
                 self._write_oldest(next_slot)
             self._slot = None
 
+    def state_dict(self) -> dict:
+        """The episode in progress: its latest slot and the steps not yet written."""
+        pending = [(int(slot), torch.as_tensor(action), float(r), float(d)) for slot, action, r, d in self._pending]
+        return {"slot": -1 if self._slot is None else int(self._slot), "pending": pending}
+
+    def load_state_dict(self, state: dict) -> None:
+        self._slot = None if state["slot"] < 0 else int(state["slot"])
+        self._pending = collections.deque((s, a.numpy(), r, d) for s, a, r, d in state["pending"])
+
     def _write_oldest(self, next_slot: int) -> None:
         if self._n == 1:
             slot, action, reward, discount = self._pending.popleft()
-            self._replay.add_transition(slot, action, reward, discount, next_slot)
+            self._replay.add_transition(slot, action, reward, discount, next_slot, self._lane)
             return
         slot, action, reward, discount = self._pending[0]
         for _, _, r, d in list(self._pending)[1:]:
@@ -67,4 +78,4 @@ class NStepTransitionAdder(Adder):
             reward += discount * r
             discount *= d
         self._pending.popleft()
-        self._replay.add_transition(slot, action, reward, discount, next_slot)
+        self._replay.add_transition(slot, action, reward, discount, next_slot, self._lane)

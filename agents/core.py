@@ -8,6 +8,7 @@ replay and updates the networks the actor uses.
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from typing import Any, Protocol
 
 import dm_env
@@ -18,26 +19,29 @@ class Policy(Protocol):
     """What an actor acts with: a torch module with `act` (see `agents/networks.py`)."""
 
     def act(self, obs, deterministic: bool):
-        """One action in [-1, 1] per state (a tensor): the mean action when deterministic."""
+        """One action in [-1, 1] per seed, `[K, A]`, for `obs [K, D]` (tensors): the mean action when deterministic."""
 
     def parameters(self):
         """The module's parameters (the actor reads their device)."""
 
 
 class Actor(abc.ABC):
-    """Chooses actions and observes their consequences."""
+    """Chooses actions for K environments stepped in lockstep, one per seed, and observes them.
+
+    A single run is a group of one (K = 1): observations are `[K, D]`, actions `[K, A]`.
+    """
 
     @abc.abstractmethod
-    def select_action(self, observation: np.ndarray) -> np.ndarray:
-        """An action in [-1, 1] for one observation."""
+    def select_action(self, observations: np.ndarray) -> np.ndarray:
+        """One action in [-1, 1] per seed, `[K, A]`, for one observation per seed, `[K, D]`."""
 
     @abc.abstractmethod
-    def observe_first(self, timestep: dm_env.TimeStep) -> None:
-        """Sees the FIRST timestep of an episode."""
+    def observe_first(self, timestep: dm_env.TimeStep, seed: int = 0) -> None:
+        """Sees the FIRST timestep of an episode of seed `seed` (seeds reset on their own)."""
 
     @abc.abstractmethod
-    def observe(self, action: np.ndarray, next_timestep: dm_env.TimeStep) -> None:
-        """Sees the action taken and the timestep it led to."""
+    def observe(self, actions: np.ndarray, next_timesteps: Sequence[dm_env.TimeStep]) -> None:
+        """Sees the actions taken, `[K, A]`, and the timestep each seed's led to."""
 
     def update(self) -> None:  # noqa: B027 - optional hook, a no-op by default.
         """Pulls fresh weights (a no-op where actor and learner share the networks)."""

@@ -1,12 +1,21 @@
-"""The environment loop: runs an actor in an environment and reports each episode."""
+"""The environment loop: K environments, one per seed, stepped in lockstep by one actor.
+
+A single run is a group of one. Each environment resets on its own when its episode
+ends, so the seeds' episodes need not line up; the loop's state (`state_dict`) holds
+each episode in progress as the environment's random state at its reset and the
+actions since, and `load_state_dict` replays them, so a run resumes mid-episode exactly.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
+from typing import Any
 
 import dm_env
 import numpy as np
+import torch
 
 from agents.core import Actor
 
@@ -14,63 +23,50 @@ StepHook = Callable[[int], None]
 StopHook = Callable[[], bool]
 
 
+class ReplayMismatch(RuntimeError):
+    """An environment did not replay its episode in progress to the saved observation."""
+
+
+@dataclasses.dataclass
+class _Episode:
+    start_rng: dict | None  # The environment's random state just before this episode's reset.
+    timestep: dm_env.TimeStep  # The latest.
+    actions: list[np.ndarray]
+    episode_return: float
+    started: float  # perf_counter() when it (or its resumption) began.
+
+
+def _as_list(environments) -> list:
+    return [environments] if isinstance(environments, dm_env.Environment) else list(environments)
+
+
 class EnvironmentLoop:
-    """Drives `actor` in `environment` (after Acme's `EnvironmentLoop`).
+    """Drives one environment per seed with `actor` (after Acme's `EnvironmentLoop`).
 
     Args:
-      environment: a dm_env environment.
-      actor: selects actions and observes timesteps; `update()` is called after each step
-        when `should_update` (that is where an `Agent` learns).
+      environments: K dm_env environments (or one), environment k for seed k.
+      actor: selects every seed's action at once and observes the timesteps; `update()`
+        is called once per lockstep step when `should_update` (that is where an `Agent` learns).
       should_update: call `actor.update()` after every step.
 
-    `total_steps` and `total_episodes` count everything this loop ran (a checkpoint
-    restores them).
+    `total_steps` counts lockstep steps (each seed's steps), `total_episodes` each seed's
+    finished episodes; a checkpoint restores both and the episodes in progress.
     """
 
-    def __init__(self, environment: dm_env.Environment, actor: Actor, *, should_update: bool = True):
-        self._env = environment
+    def __init__(self, environments, actor: Actor, *, should_update: bool = True):
+        self._envs = _as_list(environments)
         self._actor = actor
         self._should_update = should_update
         self.total_steps = 0
-        self.total_episodes = 0
+        self.total_episodes = [0] * len(self._envs)
+        self._episodes: list[_Episode | None] = [None] * len(self._envs)
 
-    def run_episode(
-        self, max_steps: int | None = None, *, on_step: StepHook | None = None, should_stop: StopHook | None = None
-    ) -> dict:
-        """One episode (or `max_steps` of one); returns return, length and steps per second.
-
-        Args:
-          max_steps: cut the episode after this many steps.
-          on_step: called with the total step count after every step (evaluation, logging).
-          should_stop: polled after every step; True ends the episode there (e.g. on SIGTERM).
-        """
-        start = time.perf_counter()
-        timestep = self._env.reset()
-        self._actor.observe_first(timestep)
-        episode_return, length = 0.0, 0
-        while not timestep.last() and (max_steps is None or length < max_steps):
-            action = self._actor.select_action(timestep.observation)
-            timestep = self._env.step(action)
-            self._actor.observe(action, timestep)
-            if self._should_update:
-                self._actor.update()
-            episode_return += float(timestep.reward)
-            length += 1
-            if on_step is not None:
-                on_step(self.total_steps + length)
-            if should_stop is not None and should_stop():
-                break
-        self.total_steps += length
-        self.total_episodes += 1
-        elapsed = time.perf_counter() - start
-        return {
-            "episode_return": episode_return,
-            "episode_length": length,
-            "steps_per_second": length / elapsed if elapsed > 0 else float("inf"),
-            "total_steps": self.total_steps,
-            "total_episodes": self.total_episodes,
-            "complete": timestep.last(),
-        }
+    def _begin(self, k: int) -> None:
+        env = self._envs[k]
+        start_rng = env.rng_state() if hasattr(env, "rng_state") else None
+        timestep = env.reset()
+        self._actor.observe_first(timestep, k)
+        self._episodes[k] = _Episode(start_rng, timestep, [], 0.0, time.perf_counter())
 
     def run(
         self,
@@ -81,33 +77,137 @@ class EnvironmentLoop:
         on_episode: Callable[[dict], None] | None = None,
         should_stop: StopHook | None = None,
     ) -> list[dict]:
-        """Runs until `num_episodes` episodes or `num_steps` steps, whichever comes first.
+        """Steps every environment until `num_episodes` episodes end (all seeds counted) or `num_steps` steps.
 
-        With `num_steps`, the last episode is cut where the count is reached, so exactly
-        `num_steps` steps are taken. With neither, runs until `should_stop`.
+        An episode cut by `num_steps` or `should_stop` stays in progress: the next `run`
+        (or a run resumed from a checkpoint) continues it. With neither, runs until `should_stop`.
 
         Args:
           num_episodes, num_steps: when to stop.
-          on_step: as in `run_episode`.
-          on_episode: called with each episode's result, after the counters count it.
-          should_stop: as in `run_episode`; also ends the run.
+          on_step: called with the step count after every lockstep step (evaluation,
+            checkpoints); every seed whose episode ended has already reset.
+          on_episode: called with each finished episode's result (its `seed` is the index
+            in the group), after `on_step` of the step it ended on.
+          should_stop: polled after every step; True ends the run there (e.g. on SIGTERM).
+
+        Returns:
+          The finished episodes' results: seed, episode_return, episode_length,
+          steps_per_second, total_steps, total_episodes (that seed's).
         """
         results: list[dict] = []
-        start_steps = self.total_steps
-        while num_episodes is None or len(results) < num_episodes:
-            remaining = None if num_steps is None else num_steps - (self.total_steps - start_steps)
-            if remaining is not None and remaining <= 0:
-                break
-            result = self.run_episode(max_steps=remaining, on_step=on_step, should_stop=should_stop)
-            results.append(result)
-            if on_episode is not None:
-                on_episode(result)
+        target = None if num_steps is None else self.total_steps + num_steps
+        for k, episode in enumerate(self._episodes):
+            if episode is None:
+                self._begin(k)
+        while (target is None or self.total_steps < target) and (num_episodes is None or len(results) < num_episodes):
+            observations = np.stack([episode.timestep.observation for episode in self._episodes])
+            actions = self._actor.select_action(observations)
+            timesteps = [env.step(action) for env, action in zip(self._envs, actions)]
+            self._actor.observe(actions, timesteps)
+            if self._should_update:
+                self._actor.update()
+            self.total_steps += 1
+            finished = []
+            for k, (episode, timestep, action) in enumerate(zip(self._episodes, timesteps, actions)):
+                episode.actions.append(action)
+                episode.timestep = timestep
+                episode.episode_return += float(timestep.reward)
+                if timestep.last():
+                    self.total_episodes[k] += 1
+                    finished.append(self._result(k, episode))
+                    self._begin(k)
+            if on_step is not None:
+                on_step(self.total_steps)
+            for result in finished:
+                results.append(result)
+                if on_episode is not None:
+                    on_episode(result)
             if should_stop is not None and should_stop():
                 break
         return results
 
+    def _result(self, k: int, episode: _Episode) -> dict[str, Any]:
+        elapsed = time.perf_counter() - episode.started
+        length = len(episode.actions)
+        return {
+            "seed": k,
+            "episode_return": episode.episode_return,
+            "episode_length": length,
+            "steps_per_second": length / elapsed if elapsed > 0 else float("inf"),
+            "total_steps": self.total_steps,
+            "total_episodes": self.total_episodes[k],
+        }
 
-def evaluate(environment: dm_env.Environment, actor: Actor, num_episodes: int) -> np.ndarray:
-    """Returns of `num_episodes` whole episodes of `actor`, without learning."""
-    loop = EnvironmentLoop(environment, actor, should_update=False)
-    return np.array([loop.run_episode()["episode_return"] for _ in range(num_episodes)])
+    def state_dict(self) -> dict[str, Any]:
+        """Counters, and each episode in progress as its start's random state, actions and observation."""
+        episodes = []
+        for episode in self._episodes:
+            if episode is None:
+                episodes.append(None)
+                continue
+            if episode.start_rng is None:
+                raise TypeError("An environment without rng_state() cannot be checkpointed mid-episode.")
+            actions = np.stack(episode.actions) if episode.actions else np.zeros((0, 0), np.float32)
+            episodes.append(
+                {
+                    "start_rng": episode.start_rng,
+                    "actions": torch.from_numpy(actions.astype(np.float32)),
+                    "episode_return": episode.episode_return,
+                    "observation": torch.from_numpy(np.array(episode.timestep.observation, np.float32)),
+                }
+            )
+        return {"total_steps": self.total_steps, "total_episodes": list(self.total_episodes), "episodes": episodes}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restores the counters and replays each episode in progress to where it was saved.
+
+        Raises:
+          ReplayMismatch: an environment reached another observation (another simulator build).
+        """
+        self.total_steps = int(state["total_steps"])
+        self.total_episodes = [int(n) for n in state["total_episodes"]]
+        for k, (env, saved) in enumerate(zip(self._envs, state["episodes"])):
+            if saved is None:
+                self._episodes[k] = None
+                continue
+            env.set_rng_state(saved["start_rng"])
+            timestep = env.reset()
+            actions = list(saved["actions"].numpy())
+            for action in actions:
+                timestep = env.step(action)
+            if not np.array_equal(np.asarray(timestep.observation, np.float32), saved["observation"].numpy()):
+                raise ReplayMismatch(
+                    f"environment {k} did not replay its episode to the saved observation (was the simulator "
+                    "changed?): resume on the machine and packages that wrote the checkpoint."
+                )
+            self._episodes[k] = _Episode(
+                saved["start_rng"], timestep, actions, float(saved["episode_return"]), time.perf_counter()
+            )
+
+
+def evaluate(environments, actor: Actor, num_episodes: int) -> np.ndarray:
+    """Returns of `num_episodes` whole episodes per environment, `[K, num_episodes]`, without learning.
+
+    The K environments step in lockstep with one `select_action` for all; one that has
+    finished its episodes waits for the rest.
+    """
+    envs = _as_list(environments)
+    returns = np.zeros((len(envs), num_episodes))
+    done = [0] * len(envs)
+    timesteps = [env.reset() for env in envs]
+    totals = [0.0] * len(envs)
+    while min(done) < num_episodes:
+        actions = actor.select_action(np.stack([t.observation for t in timesteps]))
+        for k, (env, action) in enumerate(zip(envs, actions)):
+            if done[k] >= num_episodes:
+                continue
+            timestep = env.step(action)
+            totals[k] += float(timestep.reward)
+            if timestep.last():
+                returns[k, done[k]] = totals[k]
+                done[k] += 1
+                totals[k] = 0.0
+                if done[k] < num_episodes:
+                    timestep = env.reset()
+            timesteps[k] = timestep
+    return returns

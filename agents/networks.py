@@ -1,13 +1,16 @@
 """Networks shared by SSPG and SAC: a tanh-squashed Gaussian policy and twin critics.
 
-The twin critics are one module whose weights carry a leading ensemble axis of 2,
-so both Q-functions run as one batched matmul per layer instead of two modules.
+Every network is an ensemble with a leading seed axis K (one member per independent
+seed of a group; K = 1 for a single run), evaluated as one batched matmul per layer.
+The twin critics are K x 2 members. Each member is initialised from its own seed's
+generator, so seed s starts from the same weights in any group.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import torch
 import torch.nn.functional as F
@@ -27,35 +30,65 @@ def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
     return log_std.sum(-1) + log_std.shape[-1] * (0.5 + _HALF_LOG_2PI)
 
 
-def _init(module: nn.Module) -> None:
-    # Xavier-uniform weights and zero biases, as the authors' code.
-    if isinstance(module, nn.Linear):
-        nn.init.xavier_uniform_(module.weight)
-        nn.init.zeros_(module.bias)
+def init_generators(seeds: Sequence[int]) -> list[torch.Generator]:
+    """One CPU generator per seed, for its members' initial weights (consumed in build order)."""
+    return [torch.Generator().manual_seed(int(seed)) for seed in seeds]
 
 
-def mlp(sizes: list[int]) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
-        if i < len(sizes) - 2:
-            layers.append(nn.ReLU(inplace=True))  # In place: saves an allocation per layer.
-    net = nn.Sequential(*layers)
-    net.apply(_init)
-    return net
+class EnsembleMLP(nn.Module):
+    """`E` independent ReLU MLPs of the same sizes; input `[E, M, in]`, output `[E, M, out]`.
+
+    Weights are `[E, in, out]` (Xavier-uniform per member, as `nn.Linear` would be; zero
+    biases, as the authors' code), so a layer is one `baddbmm` for all members.
+    """
+
+    def __init__(self, num_members: int, sizes: Sequence[int], generators: Sequence[torch.Generator] | None = None):
+        super().__init__()
+        per_seed = 1 if generators is None else num_members // len(generators)
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+            weight = torch.empty(num_members, fan_in, fan_out)
+            for e, w in enumerate(weight):
+                g = None if generators is None else generators[e // per_seed]
+                nn.init.xavier_uniform_(w.T, generator=g)
+            self.weights.append(nn.Parameter(weight))
+            self.biases.append(nn.Parameter(torch.zeros(num_members, 1, fan_out)))
+        self.num_members = num_members
+        # (weight, bias) per layer, read once: indexing a ParameterList costs more than the ops.
+        self._layers = tuple(zip(self.weights, self.biases))
+
+    def _apply(self, fn, recurse=True):
+        module = super()._apply(fn, recurse)
+        self._layers = tuple(zip(self.weights, self.biases))  # In case `.to()` made new Parameters.
+        return module
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        *hidden, (w_out, b_out) = self._layers
+        for w, b in hidden:
+            x = F.relu(torch.baddbmm(b, x, w), inplace=True)  # In place: saves an allocation per layer.
+        if w_out.shape[-1] == 1:
+            # One output unit: a dot product. On the CPU it costs about half of a one-column
+            # bmm forward and backward (whose backward copies operands for a rank-1 product).
+            out = ((x * w_out.mT).sum(-1) + b_out[..., 0]).unsqueeze(-1)
+        else:
+            out = torch.baddbmm(b_out, x, w_out)
+        # Under bfloat16 autocast the matmuls ran in bfloat16; what follows them is computed
+        # in the weights' precision (a no-op without autocast).
+        return out.to(w_out.dtype)
 
 
 class PolicyOutput(NamedTuple):
-    """Samples of the policy at a batch of states.
+    """Samples of the policy at a batch of states, per seed.
 
     Attributes:
-      action: `tanh(u)`, shape `[num_samples, batch, action_dim]`.
-      log_prob: log density of `action` under the squashed distribution, `[num_samples, batch]`
+      action: `tanh(u)`, shape `[K, num_samples, batch, action_dim]`.
+      log_prob: log density of `action` under the squashed distribution, `[K, num_samples, batch]`
         (None when not asked for).
-      log_std: the pre-tanh Gaussian's log-std, bounded, `[batch, action_dim]` (for its
+      log_std: the pre-tanh Gaussian's log-std, bounded, `[K, batch, action_dim]` (for its
         closed-form entropy, `gaussian_entropy(log_std)`).
-      mean: the pre-tanh Gaussian's mean `mu`, `[batch, action_dim]`.
-      pre_tanh: the reparameterised sample `u = mu + sigma eps`, `[num_samples, batch, action_dim]`.
+      mean: the pre-tanh Gaussian's mean `mu`, `[K, batch, action_dim]`.
+      pre_tanh: the reparameterised sample `u = mu + sigma eps`, `[K, num_samples, batch, action_dim]`.
     """
 
     action: torch.Tensor
@@ -63,6 +96,25 @@ class PolicyOutput(NamedTuple):
     log_std: torch.Tensor
     mean: torch.Tensor
     pre_tanh: torch.Tensor
+
+    def split(self, b: int) -> tuple[PolicyOutput, PolicyOutput]:
+        """The parts at the first `b` states and at the rest (one pass over `cat(s, s')`)."""
+        lp = self.log_prob
+        head = PolicyOutput(
+            self.action[:, :, :b],
+            None if lp is None else lp[..., :b],
+            self.log_std[:, :b],
+            self.mean[:, :b],
+            self.pre_tanh[:, :, :b],
+        )
+        tail = PolicyOutput(
+            self.action[:, :, b:],
+            None if lp is None else lp[..., b:],
+            self.log_std[:, b:],
+            self.mean[:, b:],
+            self.pre_tanh[:, :, b:],
+        )
+        return head, tail
 
 
 def gaussian_log_prob(u: torch.Tensor, mean: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
@@ -76,82 +128,103 @@ def tanh_log_det(u: torch.Tensor) -> torch.Tensor:
 
 
 class TanhGaussianPolicy(nn.Module):
-    """A Gaussian with state-dependent mean and log-std, squashed by tanh into [-1, 1]."""
+    """K Gaussians with state-dependent mean and log-std, squashed by tanh into [-1, 1].
+
+    Sampling noise comes from `noise` (one generator per seed, the learner's) when set,
+    so each seed's draws are its own whatever the group; else from torch's global RNG.
+    """
 
     def __init__(
-        self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256), log_std_bound: str = "clamp"
+        self,
+        obs_dim: int,
+        action_dim: int,
+        hidden: tuple[int, ...] = (256, 256),
+        log_std_bound: str = "clamp",
+        num_seeds: int = 1,
+        generators: Sequence[torch.Generator] | None = None,
     ):
         super().__init__()
         if log_std_bound not in ("clamp", "tanh"):
             raise ValueError(f"log_std_bound must be 'clamp' or 'tanh', got {log_std_bound!r}.")
         self.action_dim = action_dim
+        self.num_seeds = num_seeds
         self.log_std_bound = log_std_bound
-        self.net = mlp([obs_dim, *hidden, 2 * action_dim])
+        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, 2 * action_dim], generators)
+        self.noise: list[torch.Generator] | None = None
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """`(mu, log_std)` of the pre-tanh Gaussian, log-std bounded above by LOG_STD_MAX."""
+        """`(mu, log_std)` of the pre-tanh Gaussians at `obs [K, M, D]`, each `[K, M, A]`, log-std bounded.
+
+        In the weights' precision whatever the autocast: the matmuls may run in bfloat16,
+        the distribution does not.
+        """
         mu, log_std = self.net(obs).chunk(2, dim=-1)
         if self.log_std_bound == "tanh":  # Smooth: the gradient never vanishes at the bound.
             half = 0.5 * (LOG_STD_MAX - TANH_LOG_STD_MIN)
             return mu, TANH_LOG_STD_MIN + half * (torch.tanh(log_std) + 1.0)
         return mu, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)  # The authors': zero gradient outside.
 
+    def standard_normal(self, shape: Sequence[int], like: torch.Tensor) -> torch.Tensor:
+        """Standard normal noise `[K, ...]`, seed k's from its own generator."""
+        if self.noise is None:
+            return torch.randn(shape, dtype=like.dtype, device=like.device)
+        eps = torch.empty(shape, dtype=like.dtype, device=like.device)
+        for k, generator in enumerate(self.noise):
+            eps[k].normal_(generator=generator)
+        return eps
+
     def forward(self, obs: torch.Tensor, num_samples: int = 1, with_log_prob: bool = True) -> PolicyOutput:
-        """Reparameterised samples `a = tanh(mu + sigma * eps)` with their log-densities.
+        """Reparameterised samples `a = tanh(mu + sigma * eps)` at `obs [K, M, D]`, with their log-densities.
 
         `with_log_prob=False` skips the log-densities (`log_prob` is None): a loss that
         does not use them saves their ops on the hot path.
         """
         mu, log_std = self.distribution(obs)
-        eps = torch.randn((num_samples, *mu.shape), dtype=mu.dtype, device=mu.device)
-        u = mu + log_std.exp() * eps
+        k, m, a = mu.shape
+        eps = self.standard_normal((k, num_samples, m, a), mu)
+        u = mu.unsqueeze(1) + log_std.exp().unsqueeze(1) * eps
         log_prob = None
         if with_log_prob:
             # log N(u; mu, sigma) - sum log(1 - tanh(u)^2), the latter in its stable form.
-            log_prob = (-0.5 * eps.square() - log_std - _HALF_LOG_2PI).sum(-1) - tanh_log_det(u)
+            log_prob = (-0.5 * eps.square() - log_std.unsqueeze(1) - _HALF_LOG_2PI).sum(-1) - tanh_log_det(u)
         return PolicyOutput(torch.tanh(u), log_prob, log_std, mu, u)
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
-        """One action per state: `tanh(mu)` when deterministic, else a sample."""
-        mu, log_std = self.distribution(obs)
+        """One action per seed for `obs [K, D]`, `[K, A]`: `tanh(mu)` when deterministic, else a sample."""
+        mu, log_std = self.distribution(obs.unsqueeze(1))
         if deterministic:
-            return torch.tanh(mu)
-        return torch.tanh(mu + log_std.exp() * torch.randn_like(mu))
+            return torch.tanh(mu[:, 0])
+        return torch.tanh(mu + log_std.exp() * self.standard_normal(mu.shape, mu))[:, 0]
+
+
+def seed_slice(state: dict[str, Any], index: int) -> dict[str, Any]:
+    """Seed `index`'s part of a K-seed network's `state_dict`: every tensor's leading axis is the seed."""
+    return {name: value[index : index + 1] for name, value in state.items()}
 
 
 class TwinCritic(nn.Module):
-    """Two Q-functions `Q_j(s, a)`, j = 1, 2, evaluated together as batched matmuls."""
+    """Two Q-functions `Q_j(s, a)` per seed, K x 2 members evaluated together as batched matmuls."""
 
-    def __init__(self, obs_dim: int, action_dim: int, hidden: tuple[int, ...] = (256, 256), num_critics: int = 2):
+    def __init__(
+        self,
+        obs_dim: int,
+        action_dim: int,
+        hidden: tuple[int, ...] = (256, 256),
+        num_critics: int = 2,
+        num_seeds: int = 1,
+        generators: Sequence[torch.Generator] | None = None,
+    ):
         super().__init__()
-        sizes = [obs_dim + action_dim, *hidden, 1]
-        self.weights = nn.ParameterList()
-        self.biases = nn.ParameterList()
-        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
-            weight = torch.empty(num_critics, fan_in, fan_out)
-            for w in weight:  # Xavier-uniform per critic, as for nn.Linear above.
-                nn.init.xavier_uniform_(w.T)
-            self.weights.append(nn.Parameter(weight))
-            self.biases.append(nn.Parameter(torch.zeros(num_critics, 1, fan_out)))
         self.num_critics = num_critics
-        # (weight, bias) per layer, read once: indexing a ParameterList costs more than the ops.
-        self._layers = tuple(zip(self.weights, self.biases))
-
-    def _apply(self, fn, recurse=True):
-        module = super()._apply(fn, recurse)
-        self._layers = tuple(zip(self.weights, self.biases))  # In case `.to()` made new Parameters.
-        return module
+        self.num_seeds = num_seeds
+        self.net = EnsembleMLP(num_seeds * num_critics, [obs_dim + action_dim, *hidden, 1], generators)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Q-values of shape `[num_critics, *batch]` for `obs [*batch, D]`, `action [*batch, A]`."""
-        batch_shape = obs.shape[:-1]
-        x = torch.cat([obs, action], dim=-1).reshape(1, -1, obs.shape[-1] + action.shape[-1])
-        x = x.expand(self.num_critics, -1, -1)
-        *hidden, (w_out, b_out) = self._layers
-        for w, b in hidden:
-            x = F.relu(torch.baddbmm(b, x, w), inplace=True)
-        # One output unit: a dot product. On the CPU it costs about half of a one-column
-        # bmm forward and backward (whose backward copies operands for a rank-1 product).
-        q = (x * w_out.mT).sum(-1) + b_out[..., 0]
-        return q.reshape(self.num_critics, *batch_shape)
+        """Q-values `[K, J, *batch]` for `obs [K, *batch, D]`, `action [K, *batch, A]`."""
+        k, *batch_shape, _ = obs.shape
+        x = torch.cat([obs, action], dim=-1).reshape(k, 1, -1, obs.shape[-1] + action.shape[-1])
+        # [K, J, M, D+A] as [K*J, M, D+A]: a view for K = 1 (the J copies share memory), one copy else.
+        x = x.expand(k, self.num_critics, -1, -1).flatten(0, 1)
+        q = self.net(x)
+        return q.reshape(k, self.num_critics, *batch_shape)

@@ -9,8 +9,10 @@ Each seed is an ordinary training run in `<out>/<env>/<label>-seed<k>/`
 (config.json, metrics/, checkpoints/), evaluated as training is: a separate
 environment, the mean action `tanh(mu)`. Rerunning resumes an unfinished seed from
 its checkpoint and skips a finished one (its eval.csv reaches `--steps`; the
-committed logs hold no checkpoints). `eval/plot.py` draws the curves;
-`benchmarks/learn_table.py <out>` checks them against the bars.
+committed logs hold no checkpoints). `--group` trains the seeds as one process
+(`num_seeds`, seeds as a batch axis) in `<out>/<env>/<label>-seeds<a>-<b>/seed<k>/`;
+`--precision bfloat16` runs the update's matmuls in bfloat16. `eval/plot.py` draws
+the curves; `benchmarks/learn_table.py <out>` checks them against the bars.
 """
 
 from __future__ import annotations
@@ -23,15 +25,23 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from configs import base  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
+from launch.resolve import SEED_DIR  # noqa: E402
 from launch.train import USER_ERRORS, train  # noqa: E402
 
 
-def _finished(workdir: str, steps: int) -> bool:
-    path = os.path.join(workdir, "metrics", "eval.csv")
-    if not os.path.exists(path) or os.path.isdir(os.path.join(workdir, "checkpoints")):
-        return False  # With a checkpoint, train() itself resumes or finds nothing to do.
-    _, rows = read_rows(path)
-    return bool(rows) and int(float(rows[-1]["step"])) >= steps
+def _finished(workdir: str, seeds: tuple[int, ...], steps: int) -> bool:
+    """Every seed's eval.csv reaches `steps` and no checkpoint is left (train() resumes one itself)."""
+    if os.path.isdir(os.path.join(workdir, "checkpoints")):
+        return False
+    where = [workdir] if len(seeds) == 1 else [os.path.join(workdir, SEED_DIR.format(s)) for s in seeds]
+    for seed_dir in where:
+        path = os.path.join(seed_dir, "metrics", "eval.csv")
+        if not os.path.exists(path):
+            return False
+        _, rows = read_rows(path)
+        if not rows or int(float(rows[-1]["step"])) < steps:
+            return False
+    return True
 
 
 def _parse_setting(text: str) -> tuple[str, object]:
@@ -56,10 +66,15 @@ def main() -> int:
     parser.add_argument("--checkpoint-every", type=int, default=10_000)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", default="benchmarks/results/learn")
+    parser.add_argument("--group", action="store_true", help="train the seeds as one group (one process)")
+    parser.add_argument("--precision", default="float32", choices=["float32", "bfloat16"])
     args = parser.parse_args()
-    for seed in args.seeds:
+    groups = [tuple(args.seeds)] if args.group else [(seed,) for seed in args.seeds]
+    for seeds in groups:
+        seed = seeds[0]
         config = base.make(env=args.env, name="learn", variant=args.agent, num_steps=args.steps)
         settings = {"seed": seed, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes}
+        settings.update(seeds=seeds if args.group else None, precision=args.precision)
         settings.update(threads=args.threads, progress=False, checkpoint_every=args.checkpoint_every)
         if args.start_steps is not None:
             settings["start_steps"] = args.start_steps
@@ -67,9 +82,10 @@ def main() -> int:
         label = args.label or args.agent
         if args.label:
             settings["variant"] = args.label
-        settings["workdir"] = os.path.join(args.out, args.env.replace(":", "_"), f"{label}-seed{seed}")
-        if _finished(settings["workdir"], args.steps):
-            print(f"{args.env} {label} seed {seed}: finished, skipped ({settings['workdir']})")
+        which = f"seeds{seeds[0]}-{seeds[-1]}" if args.group else f"seed{seed}"
+        settings["workdir"] = os.path.join(args.out, args.env.replace(":", "_"), f"{label}-{which}")
+        if _finished(settings["workdir"], seeds, args.steps):
+            print(f"{args.env} {label} seeds {list(seeds)}: finished, skipped ({settings['workdir']})")
             continue
         try:
             base.apply(config, settings)
@@ -77,8 +93,8 @@ def main() -> int:
         except (*USER_ERRORS, KeyError, TypeError, AttributeError) as error:
             print(f"error: {error}", file=sys.stderr)
             return 2
-        last = summary["last_eval"]
-        print(f"{args.env} {label} seed {seed}: step {summary['steps']} eval {last.get('eval_return_mean')}")
+        returns = [row["eval_return_mean"] for row in summary["last_eval"]]
+        print(f"{args.env} {label} seeds {list(seeds)}: step {summary['steps']} eval {returns}")
     return 0
 
 

@@ -83,6 +83,11 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     config.name = name if variant in ("sspg", "") else f"{name}-{variant}"
     config.env = env
     config.seed = 0
+    # Seeds as a batch axis: one process trains num_seeds independent seeds, seed .. seed+K-1
+    # (or the `seeds` tuple), each written to <workdir>/seed<s>/; 1 is a single run in <workdir>.
+    config.num_seeds = 1
+    config.seeds = config_dict.placeholder(tuple)
+    config.precision = "float32"  # Or "bfloat16": the update's matmuls (agents/precision.py).
     config.num_steps = num_steps
     config.start_steps = 10_000  # Uniform random actions first, as the authors' code.
     config.action_repeat = 1

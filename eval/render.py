@@ -1,6 +1,7 @@
 """Renders a checkpoint's deterministic policy off-screen into an MP4.
 
     python eval/render.py --ckpt runs/<run>            # the run's latest checkpoint
+    python eval/render.py --ckpt runs/<group>/seed3    # seed 3 of a group trained with num_seeds > 1
     python eval/render.py --ckpt runs/<run>/checkpoints/ckpt-100000.pt --episodes 3 --seed 1
 
 `MUJOCO_GL` is the user's when set; otherwise the first of egl, osmesa that works.
@@ -27,14 +28,27 @@ def load_actor(state: dict, env, device: str = "cpu"):
     from agents import registry
     from launch import checkpoints
 
-    config = registry.resolve(checkpoints.saved_config(state)["agent"])
-    return agents.evaluation_actor(config, env, checkpoints.saved_agent(state), device=device)
+    saved = checkpoints.saved_config(state)
+    if state.get("seed_index") is None:
+        from launch.resolve import SEED_DIR
+
+        where = os.path.dirname(os.path.dirname(state["path"]))
+        seeds = ", ".join(os.path.join(where, SEED_DIR.format(s)) for s in saved["seeds"])
+        raise RenderError(f"{state['path']} holds a group of {len(saved['seeds'])} seeds: pass --ckpt one of {seeds}.")
+    config = registry.resolve(saved["agent"])
+    agent = checkpoints.saved_agent(state)
+    return agents.evaluation_actor(config, env, agent, device=device, seed_index=state["seed_index"])
 
 
-def default_output(path: str, seed: int) -> str:
+def default_output(path: str, seed: int, group_seed: int | None = None) -> str:
+    """`<workdir>/videos/<ckpt>-seed<seed>.mp4`; for one seed of a group, in that seed's workdir."""
+    from launch.resolve import SEED_DIR
+
     folder = os.path.dirname(path)
     if os.path.basename(folder) == "checkpoints":
         folder = os.path.dirname(folder)
+    if group_seed is not None:
+        folder = os.path.join(folder, SEED_DIR.format(group_seed))
     stem = os.path.splitext(os.path.basename(path))[0]
     return os.path.join(folder, "videos", f"{stem}-seed{seed}.mp4")
 
@@ -74,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         # mmap: only the policy's bytes are read, not the replay buffer's.
         state = checkpoints.load(args.ckpt, map_location="cpu", mmap=True)
         config, path = checkpoints.saved_config(state), state["path"]
-        out = args.out or default_output(path, args.seed)
+        seeds, index = config.get("seeds") or [config["seed"]], state["seed_index"]
+        group_seed = seeds[index] if len(seeds) > 1 and index is not None else None
+        out = args.out or default_output(path, args.seed, group_seed)
         video.check_writable(out)
         backend = rendering.probe_backend()
         import environments

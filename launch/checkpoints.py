@@ -5,6 +5,10 @@ place, so a killed process never leaves a half-written file under a checkpoint
 name; `latest` is a symlink swapped atomically to the newest complete one. Files
 hold only tensors and plain values and load with `torch.load(weights_only=True)`:
 nothing is unpickled.
+
+A group of K seeds writes one checkpoint for all of them in the group's workdir; a
+seed's own workdir (`<workdir>/seed<s>/`) resolves to it, with the seed's index
+(`load(...)["seed_index"]`).
 """
 
 from __future__ import annotations
@@ -97,6 +101,34 @@ def _reason(error: BaseException) -> str:
     return text.splitlines()[0] if text else type(error).__name__
 
 
+def _group_seed(path: str) -> tuple[str, int] | None:
+    """For a seed's workdir inside a group's: the group's workdir and the seed's index in it."""
+    from launch.resolve import read_config_json
+
+    own = read_config_json(path)
+    group_dir = os.path.dirname(os.path.abspath(path))
+    group = read_config_json(group_dir)
+    if own is None or group is None or len(group.get("seeds") or ()) < 2 or own.get("seed") not in group["seeds"]:
+        return None
+    return group_dir, group["seeds"].index(own["seed"])
+
+
+def locate(path: str) -> tuple[str, int | None]:
+    """A checkpoint file from a file, a `checkpoints/` folder, a run's workdir or a group's seed workdir.
+
+    Returns:
+      The file, and the seed's index in its group when `path` named one seed of a group.
+
+    Raises:
+      CheckpointError: nothing there is a checkpoint.
+    """
+    if os.path.isdir(path) and not os.path.isdir(checkpoint_dir(path)):
+        group = _group_seed(path)
+        if group is not None:
+            return resolve(group[0]), group[1]
+    return resolve(path), None
+
+
 def resolve(path: str) -> str:
     """A checkpoint file from a file, a `checkpoints/` folder or a run's workdir.
 
@@ -127,7 +159,9 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
     """Loads a checkpoint without unpickling; a corrupt one names itself and the one before it.
 
     Args:
-      path: a checkpoint file, a `checkpoints/` folder or a run's workdir.
+      path: a checkpoint file, a `checkpoints/` folder, a run's workdir, or a seed's workdir
+        in a group's (`state["seed_index"]` is then that seed's index; 0 for a single run;
+        None for a group's checkpoint named directly).
       map_location: where tensors go.
       mmap: map the file instead of reading it (only what is used is read: a policy,
         not the replay).
@@ -136,7 +170,7 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
       CheckpointError: the file is missing, truncated, holds objects other than tensors
         and plain values, or is not a checkpoint.
     """
-    path = resolve(path)
+    path, seed_index = locate(path)
     try:
         state = torch.load(path, map_location=map_location, weights_only=True, mmap=mmap)
         if not isinstance(state, dict) or "config" not in state or "agent" not in state:
@@ -154,6 +188,9 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
     except Exception as error:  # noqa: BLE001 - every other failure here means one thing: unusable file.
         raise CheckpointError(f"Checkpoint {path} is corrupt or truncated ({_reason(error)}).{_offer(path)}") from None
     state["path"] = path
+    if seed_index is None and len(saved_config(state).get("seeds") or [0]) == 1:
+        seed_index = 0
+    state["seed_index"] = seed_index
     return state
 
 

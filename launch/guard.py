@@ -9,7 +9,7 @@ state is never written: `latest` stays the last checkpoint that passed.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import torch
 
@@ -23,33 +23,41 @@ class NonFiniteError(RuntimeError):
 class FinitenessGuard:
     """Checks a learner's metrics and tensors; warns once on a loss past `DIVERGING`."""
 
-    def __init__(self, tensors: Callable[[], list[torch.Tensor]], warn: Callable[[str], None] = print):
+    def __init__(
+        self,
+        tensors: Callable[[], list[torch.Tensor]],
+        warn: Callable[[str], None] = print,
+        seeds: Sequence[int] = (0,),
+    ):
         self._tensors = tensors
+        self._seeds = list(seeds)  # The group's: metrics are [K], seed seeds[k] at index k.
         self._warn = warn
         self._warned = False
         self._seen: Mapping | None = None
 
     def check_metrics(self, metrics: Mapping[str, torch.Tensor], step: int) -> None:
-        """Raises `NonFiniteError` if a metric of the latest update is not finite."""
+        """Raises `NonFiniteError` if a metric of the latest update is not finite (for any seed of the group)."""
         if not metrics or metrics is self._seen:
             return  # No update since the last check.
         self._seen = metrics
-        raw = list(metrics.values())
-        if all(isinstance(v, torch.Tensor) and v.dim() == 0 for v in raw):
-            values = torch.stack(raw).float()
-        else:
-            values = torch.tensor([float(v) for v in raw])
+        raw = [torch.as_tensor(v).detach().reshape(-1) for v in metrics.values()]  # Each [K] (or a number).
+        values = torch.cat(raw).float()
         largest = values.abs().max().item()  # NaN propagates through max: one read checks all.
+        if math.isfinite(largest) and largest <= DIVERGING:
+            return
+        names = [name for name, v in zip(metrics, raw) for _ in range(v.numel())]
+        seeds = [k for v in raw for k in range(v.numel())]
+        of_seed = lambda i: f" of seed {self._seeds[seeds[i]]}" if len(self._seeds) > 1 else ""  # noqa: E731
         if not math.isfinite(largest):
-            name, value = next((k, v) for k, v in zip(metrics, values.tolist()) if not math.isfinite(v))
+            i = next(i for i, v in enumerate(values.tolist()) if not math.isfinite(v))
             raise NonFiniteError(
-                f"{name} became {value} at step {step}: training stopped, no checkpoint of this state was "
-                "written (lower the learning rates, or check the rewards)."
+                f"{names[i]}{of_seed(i)} became {values[i].item()} at step {step}: training stopped, no checkpoint "
+                "of this state was written (lower the learning rates, or check the rewards)."
             )
-        if largest > DIVERGING and not self._warned:
+        if not self._warned:
             self._warned = True
-            name = list(metrics)[int(values.abs().argmax())]
-            self._warn(f"warning: {name} is {largest:.3g} at step {step}: the run is diverging.")
+            i = int(values.abs().argmax())
+            self._warn(f"warning: {names[i]}{of_seed(i)} is {largest:.3g} at step {step}: the run is diverging.")
 
     def check_tensors(self, step: int) -> None:
         """Raises `NonFiniteError` if a learned tensor holds a NaN or infinity."""

@@ -16,6 +16,7 @@ from typing import Any
 
 from agents import registry
 from agents.config import AgentConfig, AgentConfigError
+from agents.precision import PRECISIONS
 
 # Fields a rerun in the same workdir may change; any other difference is another run.
 RESUMABLE_CHANGES = ("num_steps", "progress", "threads", "device", "keep_checkpoints", "video_every", "video_size")
@@ -44,6 +45,9 @@ def resolve_config(config) -> dict[str, Any]:
     for key in _NON_NEGATIVE:
         _check(_is_int(cfg[key]) and cfg[key] >= 0, key, "an integer >= 0", cfg[key])
     _check(_is_int(cfg["seed"]) and cfg["seed"] >= 0, "seed", "an integer >= 0", cfg["seed"])
+    cfg["seeds"] = _resolve_seeds(cfg)
+    cfg["num_seeds"] = len(cfg["seeds"])
+    _check(cfg["precision"] in PRECISIONS, "precision", f"one of {PRECISIONS}", cfg["precision"])
     limit = cfg["time_limit"]
     _check(limit is None or (_is_int(limit) and limit > 0), "time_limit", "None or a positive integer", limit)
     size = cfg["video_size"]
@@ -59,9 +63,48 @@ def resolve_config(config) -> dict[str, Any]:
             raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
     if not cfg["workdir"]:
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-        cfg["workdir"] = os.path.join("runs", f"{cfg['name']}-{cfg['env'].replace(':', '_')}-seed{cfg['seed']}-{stamp}")
+        seeds = cfg["seeds"]
+        which = f"seed{seeds[0]}" if len(seeds) == 1 else f"seeds{seeds[0]}-{seeds[-1]}"
+        cfg["workdir"] = os.path.join("runs", f"{cfg['name']}-{cfg['env'].replace(':', '_')}-{which}-{stamp}")
     check_workdir(cfg["workdir"])
     return cfg
+
+
+def _resolve_seeds(cfg: dict[str, Any]) -> list[int]:
+    """The group's seeds: the `seeds` tuple, or `num_seeds` of them from `seed` on."""
+    k, seeds = cfg["num_seeds"], cfg["seeds"]
+    _check(_is_int(k) and k >= 1, "num_seeds", "an integer >= 1", k)
+    if seeds is None:
+        return [cfg["seed"] + i for i in range(k)]
+    seeds = list(seeds)
+    ok = seeds and all(_is_int(s) and s >= 0 for s in seeds) and len(set(seeds)) == len(seeds)
+    _check(bool(ok), "seeds", "distinct integers >= 0, e.g. (0, 1, 2)", tuple(seeds))
+    if k not in (1, len(seeds)):
+        raise ConfigError(
+            f"num_seeds={k} but seeds holds {len(seeds)} ({tuple(seeds)}): give one of them (--config.seeds=... alone)."
+        )
+    if cfg["seed"] not in (0, seeds[0]):
+        raise ConfigError(f"seed={cfg['seed']} and seeds={tuple(seeds)} disagree: give one of them.")
+    cfg["seed"] = seeds[0]
+    return seeds
+
+
+SEED_DIR = "seed{}"  # A group's seed s writes its metrics and config to <workdir>/seed<s>/.
+
+
+def seed_workdirs(cfg: dict[str, Any]) -> list[str]:
+    """Where each seed of a resolved config writes what a single run writes: the workdir itself for one seed."""
+    if len(cfg["seeds"]) == 1:
+        return [cfg["workdir"]]
+    return [os.path.join(cfg["workdir"], SEED_DIR.format(s)) for s in cfg["seeds"]]
+
+
+def seed_config(cfg: dict[str, Any], index: int) -> dict[str, Any]:
+    """The config of seed `index` of a group as a single run of it reads (its own seed and workdir)."""
+    if len(cfg["seeds"]) == 1:
+        return cfg
+    seed = cfg["seeds"][index]
+    return {**cfg, "seed": seed, "seeds": [seed], "num_seeds": 1, "workdir": seed_workdirs(cfg)[index]}
 
 
 def agent_config(cfg: dict[str, Any]) -> AgentConfig:

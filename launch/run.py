@@ -28,9 +28,9 @@ def main(argv):
     except USER_ERRORS as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    last = summary["last_eval"]
-    if last:
-        print(f"Done: {summary['steps']} steps; last eval return {last['eval_return_mean']:.1f}; {summary['workdir']}")
+    returns = [f"{row['eval_return_mean']:.1f}" for row in summary["last_eval"]]
+    if returns:
+        print(f"Done: {summary['steps']} steps; last eval return {', '.join(returns)}; {summary['workdir']}")
     return 0
 
 

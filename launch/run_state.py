@@ -1,10 +1,12 @@
 """The one owner of a run's saved state: what a checkpoint holds and how it is put back.
 
 A checkpoint holds the resolved config, the agent (its own `state_dict`: networks,
-optimizers, replay, counters), every RNG (torch, CUDA, both environments), the
-loop's counters, the schedule of evaluations, checkpoints and videos, and the wall
-time so far. `RunState.save` writes it through `launch.checkpoints` (the file
-format); `RunState.restore` puts all of it back.
+optimizers, replay, adders, counters, for every seed of the group), every RNG (torch,
+CUDA, the evaluation environments), the loop (its counters and each training
+environment's episode in progress, which it replays on restore), the schedule of
+evaluations, checkpoints and videos, and the wall time so far: one file per group.
+`RunState.save` writes it through `launch.checkpoints` (the file format);
+`RunState.restore` puts all of it back.
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ class RunState:
 
     config: dict[str, Any]
     agent: Agent
-    env: Any
-    eval_env: Any
+    envs: list[Any]  # One training environment per seed.
+    eval_envs: list[Any]  # One evaluation environment per seed.
     loop: EnvironmentLoop
     schedule: Schedule
     clock: Clock
@@ -69,9 +71,8 @@ class RunState:
             "config": json.dumps(self.config, sort_keys=True),
             "agent": self.agent.state_dict(),
             "rng": rng,
-            "env_rng": self.env.rng_state(),
-            "eval_env_rng": self.eval_env.rng_state(),
-            "loop": {"total_steps": self.loop.total_steps, "total_episodes": self.loop.total_episodes},
+            "eval_env_rng": [env.rng_state() for env in self.eval_envs],
+            "loop": self.loop.state_dict(),
             "schedule": dataclasses.asdict(self.schedule),
             "wall_time": self.clock.elapsed(),
         }
@@ -82,10 +83,9 @@ class RunState:
         torch.set_rng_state(state["rng"]["torch"])
         if "cuda" in state["rng"] and torch.cuda.is_available():
             torch.cuda.set_rng_state_all(state["rng"]["cuda"])
-        self.env.set_rng_state(state["env_rng"])
-        self.eval_env.set_rng_state(state["eval_env_rng"])
-        self.loop.total_steps = int(state["loop"]["total_steps"])
-        self.loop.total_episodes = int(state["loop"]["total_episodes"])
+        for env, rng in zip(self.eval_envs, state["eval_env_rng"]):
+            env.set_rng_state(rng)
+        self.loop.load_state_dict(state["loop"])  # Replays each training environment's episode in progress.
         self.schedule = Schedule(**{k: int(v) for k, v in state["schedule"].items()})
         self.clock = Clock(float(state.get("wall_time", 0.0)))
 

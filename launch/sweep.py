@@ -135,8 +135,7 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
                     f"failed {cell.name} after {_RETRIES.value} retries: {reason}; log: {cell.log} {where}", flush=True
                 )
                 continue
-            last = record["last_eval"].get("eval_return_mean")
-            shown = "-" if last is None else f"{last:.1f}"
+            shown = ", ".join(f"{row['eval_return_mean']:.1f}" for row in record["last_eval"]) or "-"
             print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)
     except KeyboardInterrupt:
         print(f"Stopping {len(running)} running cell(s) with a checkpoint...", flush=True)

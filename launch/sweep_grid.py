@@ -8,11 +8,14 @@ file, so `--sweep.seeds=...` overrides a field):
     agents     config parameters: agents or presets, e.g. ["sspg", "sac", "official"]
     seeds      e.g. [0, 1, 2, 3, 4]
     overrides  config fields for every cell, nested as the config: {"num_steps": 100_000, "agent": {"actor_lr": 1e-3}}
+    seeds_per_cell  (optional, default 1) seeds trained together as one group, one process
+               (`num_seeds`, seeds as a batch axis): 5 makes seeds (0, ..., 4) one cell
 
-A cell is one (env, agent, seed): a training run in `<dir>/<env>/<agent>/seed<k>/`
-with the usual layout. `<dir>/sweep.json` records the sweep's base and overrides; a
-`--dir` holding a sweep with others is refused, while a changed grid (envs, agents,
-seeds) adds cells and leaves the finished ones alone.
+A cell is one (env, agent, seed group): a training run in `<dir>/<env>/<agent>/seed<k>/`
+with the usual layout, or for a group of seeds `<dir>/<env>/<agent>/seeds<a>-<b>/`
+holding `seed<k>/` per seed. `<dir>/sweep.json` records the sweep's base, overrides
+and seeds_per_cell; a `--dir` holding a sweep with others is refused, while a changed
+grid (envs, agents, seeds) adds cells and leaves the finished ones alone.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from configs import base
 from launch.resolve import ConfigError, flatten, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-FIELDS = ("base", "envs", "agents", "seeds", "overrides")
+FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell")
 CELL_FILE = "cell.json"  # Written by a cell that ran to its num_steps.
 SWEEP_FILE = "sweep.json"
 
@@ -44,13 +47,16 @@ class Cell:
 
     env: str
     agent: str
-    seed: int
+    seeds: tuple[int, ...]  # One, or a group trained together.
     workdir: str
     config: dict[str, Any]  # The cell's config, before resolution (what `launch.train.train` takes).
 
     @property
     def name(self) -> str:
-        return f"{self.env} {self.agent} seed {self.seed}"
+        seeds = self.seeds
+        return f"{self.env} {self.agent} " + (
+            f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
+        )
 
     @property
     def log(self) -> str:
@@ -86,21 +92,27 @@ def expand(sweep, directory: str) -> list[Cell]:
             raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
     if len(set(values["seeds"])) != len(values["seeds"]):
         raise SweepError(f"sweep.seeds holds duplicates: {list(values['seeds'])}.")
+    per = values.get("seeds_per_cell", 1)
+    if not isinstance(per, int) or isinstance(per, bool) or per < 1:
+        raise SweepError(f"sweep.seeds_per_cell must be an integer >= 1, got {per!r}.")
+    seeds = [int(s) for s in values["seeds"]]
+    groups = [tuple(seeds[i : i + per]) for i in range(0, len(seeds), per)]
     _check_envs(values["envs"])
     cells = []
     with tempfile.TemporaryDirectory() as scratch:
         for env in values["envs"]:
             for agent in values["agents"]:
-                for seed in values["seeds"]:
-                    workdir = os.path.join(directory, env.replace(":", "_"), str(agent), f"seed{seed}")
-                    config = _cell_config(module, agent, overrides, env, seed, workdir)
-                    if seed == values["seeds"][0]:  # Seeds change no field's validity: check one.
+                for group in groups:
+                    which = f"seed{group[0]}" if len(group) == 1 else f"seeds{group[0]}-{group[-1]}"
+                    workdir = os.path.join(directory, env.replace(":", "_"), str(agent), which)
+                    config = _cell_config(module, agent, overrides, env, group, workdir)
+                    if group == groups[0]:  # Seeds change no field's validity: check one.
                         _check(config, os.path.join(scratch, "run"), f"{env} {agent}")
-                    cells.append(Cell(env, str(agent), int(seed), workdir, config))
+                    cells.append(Cell(env, str(agent), group, workdir, config))
     return cells
 
 
-def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workdir: str) -> dict[str, Any]:
+def _cell_config(module, agent: str, overrides: dict, env: str, seeds: tuple, workdir: str) -> dict[str, Any]:
     try:
         config = module.get_config(agent)
     except (AgentConfigError, ValueError) as error:
@@ -112,7 +124,8 @@ def _cell_config(module, agent: str, overrides: dict, env: str, seed: int, workd
             raise SweepError(f"sweep override {key!r} is not a config field (see configs/base.py).") from None
         except (TypeError, ValueError) as error:
             raise SweepError(f"sweep override {key}={value!r}: {error}") from None
-    config.env, config.seed, config.workdir, config.progress = env, int(seed), workdir, False
+    config.env, config.seed, config.workdir, config.progress = env, seeds[0], workdir, False
+    config.seeds = seeds if len(seeds) > 1 else None
     return config.to_dict()
 
 
@@ -134,9 +147,12 @@ def _check_envs(envs) -> None:
 
 
 def identity(sweep) -> dict[str, Any]:
-    """What makes a sweep the same sweep: its base and overrides (not its grid)."""
+    """What makes a sweep the same sweep: its base, overrides and grouping (not its grid)."""
     values = sweep.to_dict() if hasattr(sweep, "to_dict") else dict(sweep)
-    return json.loads(json.dumps({"base": values["base"], "overrides": values.get("overrides") or {}}))
+    mine = {"base": values["base"], "overrides": values.get("overrides") or {}}
+    if values.get("seeds_per_cell", 1) != 1:  # Another grouping lays its cells out elsewhere.
+        mine["seeds_per_cell"] = values["seeds_per_cell"]
+    return json.loads(json.dumps(mine))
 
 
 def claim(directory: str, sweep) -> None:

@@ -1,9 +1,10 @@
 """`train(config)`: sets a run up (or restores it) and runs its loop of acting, learning and evaluating.
 
-Data flow: config -> `launch.resolve` (checked) -> `environments.make` (training and
-evaluation environments) -> `agents.make_agent` -> `RunState` (restored from the
-latest checkpoint) -> `EnvironmentLoop.run` with this module's hooks -> metrics
-(`launch.loggers`) and checkpoints (`RunState.save`). See WORKSPACE.md for the workdir.
+Data flow: config -> `launch.resolve` (checked) -> `environments.make` (a training and
+an evaluation environment per seed) -> `agents.make_agent` (K seeds) -> `RunState`
+(restored from the latest checkpoint) -> `EnvironmentLoop.run` with this module's
+hooks -> each seed's metrics (`launch.loggers`, in its own workdir) and the group's
+checkpoints (`RunState.save`). See WORKSPACE.md for the workdir.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import torch
 import agents
 import environments
 from agents.core import Actor
+from agents.loop import ReplayMismatch
 from environments import rendering
 from launch import checkpoints, resolve
 from launch.guard import FinitenessGuard, NonFiniteError
@@ -43,12 +45,13 @@ class Run:
 
     state: RunState
     workdir: str
+    seed_workdirs: list[str]  # Where each seed's metrics and config go (the workdir itself for one seed).
     evaluator: Actor
     resumed_from: str | None
     lock: WorkdirLock
 
     def close(self) -> None:
-        for env in (self.state.env, self.state.eval_env):
+        for env in (*self.state.envs, *self.state.eval_envs):
             env.close()
         self.lock.release()
 
@@ -88,34 +91,45 @@ def setup(config) -> Run:
                 rendering.probe_backend()
             except RuntimeError as error:
                 raise ConfigError(f"video_every={cfg['video_every']} needs off-screen rendering: {error}") from None
+        envs, eval_envs = [], []
         try:
             kwargs = {"action_repeat": cfg["action_repeat"], "time_limit": cfg["time_limit"]}
-            env = environments.make(cfg["env"], seed=cfg["seed"], **kwargs)
-            eval_env = environments.make(cfg["env"], seed=cfg["seed"] + EVAL_SEED_OFFSET, **kwargs)
+            for seed in cfg["seeds"]:
+                envs.append(environments.make(cfg["env"], seed=seed, **kwargs))
+                eval_envs.append(environments.make(cfg["env"], seed=seed + EVAL_SEED_OFFSET, **kwargs))
         except ValueError as error:
             raise ConfigError(str(error)) from None
         if cfg["threads"] > 0:
             torch.set_num_threads(cfg["threads"])
         torch.manual_seed(cfg["seed"])
-        agent_cfg = resolve.agent_config(cfg)
         agent = agents.make_agent(
-            agent_cfg, env, seed=cfg["seed"], start_steps=cfg["start_steps"], device=cfg["device"]
+            resolve.agent_config(cfg),
+            envs[0],
+            seeds=cfg["seeds"],
+            start_steps=cfg["start_steps"],
+            device=cfg["device"],
+            precision=cfg["precision"],
         )
-        loop = agents.EnvironmentLoop(env, agent)
-        state = RunState(cfg, agent, env, eval_env, loop, Schedule.start(cfg), Clock())
+        loop = agents.EnvironmentLoop(envs, agent)
+        state = RunState(cfg, agent, envs, eval_envs, loop, Schedule.start(cfg), Clock())
         if latest is not None:
-            state.restore(latest)
+            try:
+                state.restore(latest)
+            except ReplayMismatch as error:
+                raise checkpoints.CheckpointError(f"{latest['path']}: {error}") from None
     except BaseException:
         lock.release()
         raise
-    return Run(state, workdir, agent.evaluation_actor(), None if latest is None else latest["path"], lock)
+    resumed = None if latest is None else latest["path"]
+    return Run(state, workdir, resolve.seed_workdirs(cfg), agent.evaluation_actor(), resumed, lock)
 
 
 def train(config) -> dict[str, Any]:
     """Trains the configured agent; resumes from the workdir's latest checkpoint if any.
 
     Returns:
-      A summary: workdir, steps, episodes, the last checkpoint, the last evaluation, whether it was interrupted.
+      A summary: workdir, steps, episodes (per seed), the last checkpoint, the last evaluation (a row per
+      seed), whether it was interrupted.
     """
     run = setup(config)
     try:
@@ -134,18 +148,25 @@ class _Trainer:
         step = self.state.loop.total_steps
         self.progress = Progress(self.cfg["num_steps"], step, self.cfg["progress"])
         resume_step = step if run.resumed_from is not None else None
+        # The terminal shows the first seed's rows; every seed's go to its own files.
         extra = {name: [TerminalLogger(self.progress, name)] for name in RunLoggers.STREAMS}
-        self.logs = RunLoggers(run.workdir, resume_step, extra, warn=self.progress.write)
+        self.logs = [
+            RunLoggers(where, resume_step, extra if k == 0 else None, warn=self.progress.write)
+            for k, where in enumerate(run.seed_workdirs)
+        ]
         learner = self.state.agent.learner
-        self.guard = FinitenessGuard(getattr(learner, "tensors", list), warn=self.progress.write)
+        self.guard = FinitenessGuard(getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"])
         self.stop_signal: str | None = None
-        self.last_eval: dict[str, Any] = {}
+        self.last_eval: list[dict[str, Any]] = []  # Each seed's latest evaluation row.
         self.checkpoint: str | None = run.resumed_from
         self.saved_step = step if run.resumed_from is not None else None
 
     def train(self) -> dict[str, Any]:
         state, cfg = self.state, self.cfg
         resolve.write_config_json(self.run.workdir, cfg)
+        for k, where in enumerate(self.run.seed_workdirs):
+            if where != self.run.workdir:
+                resolve.write_config_json(where, resolve.seed_config(cfg, k))
         if self.run.resumed_from is not None:
             self.progress.write(
                 f"Resumed {self.run.workdir} from {self.run.resumed_from} at step {state.loop.total_steps}."
@@ -165,7 +186,8 @@ class _Trainer:
                 self._save()
         finally:
             self.progress.close()
-            self.logs.close()
+            for logs in self.logs:
+                logs.close()
         if self.stop_signal:
             print(f"Stopped by {self.stop_signal} at step {state.loop.total_steps}; checkpoint {self.checkpoint}.")
         return {
@@ -173,7 +195,7 @@ class _Trainer:
             "steps": state.loop.total_steps,
             "episodes": state.loop.total_episodes,
             "checkpoint": self.checkpoint,
-            "last_eval": self.last_eval,
+            "last_eval": self.last_eval,  # One row per seed (empty before the first evaluation).
             "interrupted": self.stop_signal is not None,
         }
 
@@ -191,10 +213,15 @@ class _Trainer:
         if self.cfg["video_every"] and step >= schedule.next_video:
             self._record_video(step)
             schedule.next_video = Schedule.after(step, self.cfg["video_every"])
+        # Any step will do: the loop's state replays each episode in progress on resume.
+        if step >= schedule.next_checkpoint:
+            schedule.next_checkpoint = Schedule.after(step, self.cfg["checkpoint_every"])
+            self._save()
 
     def _on_episode(self, result: dict[str, Any]) -> None:
-        metrics = self.state.agent.metrics
-        self.logs["train"].write(
+        k = result["seed"]
+        metrics = {name: value[k] for name, value in self.state.agent.metrics.items()}
+        self.logs[k]["train"].write(
             {
                 "step": result["total_steps"],
                 "episode": result["total_episodes"],
@@ -205,17 +232,13 @@ class _Trainer:
                 "wall_time": self.state.clock.elapsed(),
             }
         )
-        # Checkpoints fall on episode ends, so a resumed run continues the same trajectory.
-        step = self.state.loop.total_steps
-        if result["complete"] and step >= self.state.schedule.next_checkpoint:
-            self.state.schedule.next_checkpoint = Schedule.after(step, self.cfg["checkpoint_every"])
-            self._save()
 
     def _evaluate(self, step: int) -> None:
-        returns = agents.evaluate(self.state.eval_env, self.run.evaluator, self.cfg["eval_episodes"])
-        row = evaluation_row(step, returns, self.state.clock.elapsed())
-        self.logs["eval"].write(row)
-        self.last_eval = row
+        returns = agents.evaluate(self.state.eval_envs, self.run.evaluator, self.cfg["eval_episodes"])
+        wall_time = self.state.clock.elapsed()
+        self.last_eval = [evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
+        for logs, row in zip(self.logs, self.last_eval):
+            logs["eval"].write(row)
         self.state.schedule.next_eval = Schedule.after(step, self.cfg["eval_every"])
 
     def _save(self) -> None:
@@ -228,11 +251,13 @@ class _Trainer:
         from launch import video
 
         height, width = self.cfg["video_size"]
-        path = os.path.join(self.run.workdir, "videos", f"step-{step}.mp4")
-        try:
-            video.record(self.state.eval_env, self.run.evaluator, path, episodes=1, height=height, width=width)
-        except Exception as error:  # noqa: BLE001 - a lost video must not cost the run.
-            self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
+        for k, (where, env) in enumerate(zip(self.run.seed_workdirs, self.state.eval_envs)):
+            path = os.path.join(where, "videos", f"step-{step}.mp4")
+            actor = self.state.agent.evaluation_actor(seed_index=k)
+            try:
+                video.record(env, actor, path, episodes=1, height=height, width=width)
+            except Exception as error:  # noqa: BLE001 - a lost video must not cost the run.
+                self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
 
 
 def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:

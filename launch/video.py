@@ -41,7 +41,8 @@ def record(
 
     Args:
       env: a `TaskEnvironment` (it has `render` and `frame_rate`).
-      actor: chooses the actions (pass a deterministic one for evaluation).
+      actor: chooses the actions of one seed (a deterministic one for evaluation; see
+        `Agent.evaluation_actor(seed_index=...)` for one seed of a group).
       path: the .mp4 to write.
       episodes: episodes to run, one after the other in the same video.
       height, width: frame size in pixels (even numbers, as H.264 needs).
@@ -64,13 +65,13 @@ def record(
     try:
         for _ in range(episodes):
             timestep = env.reset()
-            actor.observe_first(timestep)
+            actor.observe_first(timestep)  # One seed: observations [1, D], actions [1, A].
             writer.append_data(env.render(height, width, camera))
             total, steps = 0.0, 0
             while not timestep.last() and (max_steps is None or steps < max_steps):
-                action = actor.select_action(timestep.observation)
-                timestep = env.step(action)
-                actor.observe(action, timestep)
+                action = actor.select_action(timestep.observation[None])
+                timestep = env.step(action[0])
+                actor.observe(action, [timestep])
                 writer.append_data(np.asarray(env.render(height, width, camera)))
                 total += float(timestep.reward)
                 steps += 1

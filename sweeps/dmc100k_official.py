@@ -14,5 +14,6 @@ def get_config():
     sweep.envs = ("dmc:cartpole-swingup", "dmc:walker-walk")
     sweep.agents = ("official",)
     sweep.seeds = (0, 1, 2, 3, 4)
+    sweep.seeds_per_cell = 1  # Seeds trained together in one process (seeds as a batch axis).
     sweep.overrides = {"num_steps": 100_000, "eval_every": 10_000, "eval_episodes": 10, "checkpoint_every": 10_000}
     return sweep

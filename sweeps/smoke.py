@@ -12,5 +12,6 @@ def get_config():
     sweep.envs = ("dmc:cartpole-swingup", "dmc:point_reach-easy")
     sweep.agents = ("sspg", "sac")
     sweep.seeds = (0, 1)
+    sweep.seeds_per_cell = 1  # Seeds trained together in one process (seeds as a batch axis).
     sweep.overrides = {"num_steps": 300, "eval_every": 150, "checkpoint_every": 100}
     return sweep

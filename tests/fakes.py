@@ -43,6 +43,12 @@ class FakeEnvironment(dm_env.Environment):
             return dm_env.TimeStep(dm_env.StepType.LAST, reward, np.float32(discount), self._obs())
         return dm_env.transition(reward, self._obs(), np.float32(1.0))
 
+    def rng_state(self) -> dict:
+        return {"episode": self._episode}  # What decides the next reset's observations.
+
+    def set_rng_state(self, state: dict) -> None:
+        self._episode = state["episode"]
+
     def observation_spec(self):
         return specs.Array((self._obs_dim,), np.float32)
 

@@ -23,9 +23,9 @@ from launch.train import train
 def _policy_and_q():
     torch.manual_seed(3)
     policy = TanhGaussianPolicy(3, 2, (8,))
-    obs = torch.randn(5, 3)
+    obs = torch.randn(1, 5, 3)  # One seed: [K, B, D].
     pi = policy(obs, num_samples=4)
-    q = (pi.action * torch.tensor([1.5, -0.5])).sum(-1) + 2.0  # A Q with gradient to the actions, [N, B].
+    q = (pi.action * torch.tensor([1.5, -0.5])).sum(-1) + 2.0  # A Q with gradient to the actions, [K, N, B].
     return policy, pi, q
 
 
@@ -38,7 +38,7 @@ def test_authors_code_form_by_hand():
     std = pi.log_std.exp()
     # By hand, as their model.py: Normal(mean, std).log_prob(x_t) - log(1 - tanh(x_t)^2 + 1e-6), x_t from rsample.
     log_pi = (Normal(pi.mean, std).log_prob(pi.pre_tanh) - torch.log(1 - torch.tanh(pi.pre_tanh) ** 2 + 1e-6)).sum(-1)
-    expected = (log_pi * q.detach()).mean(0)
+    expected = (log_pi * q.detach()).mean(-2)
     got = losses.actor_q_term(q, pi, "authors_code")
     torch.testing.assert_close(got, expected)
     for a, b in zip(_grads(policy, got), _grads(policy, expected)):
@@ -49,7 +49,7 @@ def test_likelihood_ratio_form_is_the_score_function_with_a_mean_baseline():
     policy, pi, q = _policy_and_q()
     u = pi.pre_tanh.detach()
     log_n = Normal(pi.mean, pi.log_std.exp()).log_prob(u).sum(-1)  # Detached samples: only mu, sigma carry gradient.
-    expected = (log_n * (q - q.mean(0)).detach()).mean(0)
+    expected = (log_n * (q - q.mean(-2, keepdim=True)).detach()).mean(-2)
     got = losses.actor_q_term(q, pi, "likelihood_ratio")
     torch.testing.assert_close(got, expected)
     for a, b in zip(_grads(policy, got), _grads(policy, expected)):
@@ -58,7 +58,7 @@ def test_likelihood_ratio_form_is_the_score_function_with_a_mean_baseline():
 
 def test_reparameterized_form_is_eq_14():
     policy, pi, q = _policy_and_q()
-    torch.testing.assert_close(losses.actor_q_term(q, pi, "reparameterized"), q.mean(0))
+    torch.testing.assert_close(losses.actor_q_term(q, pi, "reparameterized"), q.mean(-2))
 
 
 @pytest.mark.parametrize(

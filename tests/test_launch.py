@@ -47,14 +47,14 @@ def test_train_writes_every_file_of_a_run(tmp_path, agent, env):
     )
     assert learner_metrics <= set(train_rows[0])  # Whatever the learner reports, with no list to edit.
     assert list(eval_rows[0]) == ["step", "eval_return_mean", "eval_return_std", "eval_episodes", "wall_time"]
-    assert int(train_rows[-1]["step"]) == 300
+    assert int(train_rows[-1]["step"]) <= 300  # Rows are finished episodes; one may be in progress at 300.
     assert [int(r["step"]) for r in eval_rows] == [200, 300]
     assert float(train_rows[-1]["critic_loss"]) >= 0
     assert os.listdir(os.path.join(workdir, "metrics", "tensorboard"))
     latest = os.path.join(workdir, "checkpoints", "latest")
     assert os.path.basename(os.path.realpath(latest)) == "ckpt-300.pt"
     state = torch.load(latest, weights_only=True)
-    assert {"agent", "config", "rng", "env_rng", "eval_env_rng"} <= set(state)
+    assert {"agent", "config", "rng", "loop", "eval_env_rng"} <= set(state)
 
 
 def _weights(workdir):

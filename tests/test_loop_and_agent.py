@@ -8,7 +8,7 @@ import agents
 import environments
 from agents.actors import FeedForwardActor
 from agents.adders import NStepTransitionAdder
-from agents.agent import Agent
+from agents.agent import ACTION_STREAM, Agent
 from agents.loop import EnvironmentLoop
 from agents.networks import TanhGaussianPolicy
 from agents.replay import ReplayBuffer
@@ -17,12 +17,14 @@ from tests.fakes import CountingLearner, FakeEnvironment
 
 def _agent(start_steps=0, min_replay=10, batch_size=4, updates_per_step=1.0):
     replay = ReplayBuffer(1000, 3, 2)
-    actor = FeedForwardActor(TanhGaussianPolicy(3, 2, (8,)), NStepTransitionAdder(replay))
+    adders = [NStepTransitionAdder(replay)]
+    actor = FeedForwardActor(TanhGaussianPolicy(3, 2, (8,)), adders)
     learner = CountingLearner()
     agent = Agent(
         actor,
         learner,
         replay,
+        adders,
         action_shape=(2,),
         start_steps=start_steps,
         min_replay=min_replay,
@@ -38,7 +40,7 @@ def test_loop_counts_episodes_and_steps():
     results = loop.run(num_episodes=3)
     assert [r["episode_length"] for r in results] == [5, 5, 5]
     assert [r["episode_return"] for r in results] == [15.0] * 3  # Rewards 1 + 2 + ... + 5.
-    assert loop.total_steps == 15 and loop.total_episodes == 3 and agent.num_steps == 15
+    assert loop.total_steps == 15 and loop.total_episodes == [3] and agent.num_steps == 15
     assert all(r["steps_per_second"] > 0 for r in results)
 
 
@@ -46,8 +48,11 @@ def test_loop_stops_at_exactly_num_steps():
     agent, _ = _agent()
     loop = EnvironmentLoop(FakeEnvironment(episode_length=5), agent)
     results = loop.run(num_steps=12)
-    assert [r["episode_length"] for r in results] == [5, 5, 2]
+    assert [r["episode_length"] for r in results] == [5, 5]  # The third is in progress, 2 steps in.
     assert loop.total_steps == 12
+    results = loop.run(num_steps=3)  # ... and the next run continues it.
+    assert [(r["episode_length"], r["episode_return"]) for r in results] == [(5, 15.0)]
+    assert loop.total_steps == 15 and loop.total_episodes == [3]
 
 
 @pytest.mark.parametrize(
@@ -71,7 +76,7 @@ def test_random_actions_during_start_steps_then_the_policy():
     env = FakeEnvironment(episode_length=100)
     torch.manual_seed(0)
     EnvironmentLoop(env, agent, should_update=False).run(num_steps=10)
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng([0, ACTION_STREAM])
     expected_random = [rng.uniform(-1, 1, 2).astype(np.float32) for _ in range(6)]
     for got, want in zip(env.actions[:6], expected_random):
         np.testing.assert_array_equal(got, want)
@@ -83,11 +88,12 @@ def test_random_actions_during_start_steps_then_the_policy():
 def test_deterministic_actor_uses_the_mean_action():
     policy = TanhGaussianPolicy(3, 2, (8,))
     actor, evaluator = FeedForwardActor(policy), FeedForwardActor(policy, deterministic=True)
-    obs = np.ones(3, np.float32)
+    obs = np.ones((1, 3), np.float32)  # One seed's observation: [K, D].
     a, b = evaluator.select_action(obs), evaluator.select_action(obs)
-    mu, _ = policy.distribution(torch.from_numpy(obs))
+    mu, _ = policy.distribution(torch.from_numpy(obs)[:, None])
+    assert a.shape == (1, 2)
     np.testing.assert_array_equal(a, b)
-    np.testing.assert_allclose(a, torch.tanh(mu).detach().numpy(), rtol=1e-6)
+    np.testing.assert_allclose(a, torch.tanh(mu[:, 0]).detach().numpy(), rtol=1e-6)
     assert not np.array_equal(actor.select_action(obs), actor.select_action(obs))
 
 
@@ -104,12 +110,12 @@ def test_smoke_run_on_a_real_task_has_finite_losses(name):
     torch.manual_seed(0)
     env = environments.make("dmc:cartpole-swingup", seed=0, time_limit=100)
     config = {"name": name, "batch_size": 32, "min_replay": 32, "hidden": (32, 32), "replay_size": 1000}
-    agent = agents.make_agent(config, env, seed=0, start_steps=50)
+    agent = agents.make_agent(config, env, seeds=(0,), start_steps=50)
     agents.EnvironmentLoop(env, agent).run(num_steps=200)
     assert agent.learner.num_updates == 200 - 32 + 1
     assert agent.metrics and all(np.isfinite(float(v)) for v in agent.metrics.values())
-    returns = agents.evaluate(env, agent.evaluation_actor(), 1)
-    assert np.isfinite(returns).all()
+    returns = agents.evaluate([env], agent.evaluation_actor(), 1)
+    assert returns.shape == (1, 1) and np.isfinite(returns).all()
 
 
 @pytest.mark.parametrize(
@@ -136,5 +142,4 @@ def test_loop_calls_the_step_hook_and_stops_when_asked():
     )
     assert episodes == results
     assert seen == list(range(1, 8))
-    assert [r["episode_length"] for r in results] == [5, 2]
-    assert [r["complete"] for r in results] == [True, False]
+    assert [r["episode_length"] for r in results] == [5]  # Stopped 2 steps into the second.

@@ -34,16 +34,16 @@ def test_closed_form_entropy_equals_torch_normal_entropy():
 def test_entropy_gradient_reaches_only_the_log_std_head():
     torch.manual_seed(0)
     policy = TanhGaussianPolicy(4, 3, (8, 8))
-    gaussian_entropy(policy(torch.randn(6, 4)).log_std).sum().backward()
-    last = policy.net[-1]
-    assert last.weight.grad[3:].abs().sum() > 0  # log-std rows.
-    assert last.weight.grad[:3].abs().sum() == 0  # mean rows.
+    gaussian_entropy(policy(torch.randn(1, 6, 4)).log_std).sum().backward()
+    last = policy.net.weights[-1]  # [K, hidden, 2A]: mean columns, then log-std columns.
+    assert last.grad[..., 3:].abs().sum() > 0  # log-std outputs.
+    assert last.grad[..., :3].abs().sum() == 0  # mean outputs.
 
 
 def test_squashed_log_prob_matches_torch_tanh_transform():
     torch.manual_seed(0)
     policy = TanhGaussianPolicy(4, 2, (8, 8))
-    obs = torch.randn(7, 4)
+    obs = torch.randn(1, 7, 4)
     torch.manual_seed(1)
     out = policy(obs, num_samples=3)
     mu, log_std = policy.distribution(obs)
@@ -52,31 +52,32 @@ def test_squashed_log_prob_matches_torch_tanh_transform():
     )
     expected = dist.log_prob(out.action.clamp(-1 + 1e-6, 1 - 1e-6)).sum(-1)
     torch.testing.assert_close(out.log_prob, expected, rtol=1e-3, atol=1e-3)
-    assert out.action.shape == (3, 7, 2) and out.log_prob.shape == (3, 7)
+    assert out.action.shape == (1, 3, 7, 2) and out.log_prob.shape == (1, 3, 7)
 
 
 def test_twin_critic_is_two_independent_mlps():
     torch.manual_seed(0)
     critic = TwinCritic(3, 2, (5, 4))
-    obs, act = torch.randn(6, 3), torch.randn(6, 2)
+    obs, act = torch.randn(1, 6, 3), torch.randn(1, 6, 2)
     q = critic(obs, act)
+    weights, biases = critic.net.weights, critic.net.biases
     for j in range(2):
-        x = torch.cat([obs, act], -1)
-        for i, (w, b) in enumerate(zip(critic.weights, critic.biases)):
+        x = torch.cat([obs[0], act[0]], -1)
+        for i, (w, b) in enumerate(zip(weights, biases)):
             x = x @ w[j] + b[j, 0]
-            if i < len(critic.weights) - 1:
+            if i < len(weights) - 1:
                 x = torch.relu(x)
-        torch.testing.assert_close(q[j], x[:, 0])
-    assert critic(obs.expand(4, 6, 3), act.expand(4, 6, 2)).shape == (2, 4, 6)
+        torch.testing.assert_close(q[0, j], x[:, 0])
+    assert critic(obs.expand(1, 4, 6, 3), act.expand(1, 4, 6, 2)).shape == (1, 2, 4, 6)
 
 
 def test_twin_critic_follows_its_parameters_through_copies_and_conversions():
     torch.manual_seed(0)
     critic = TwinCritic(3, 2, (5, 4))
-    obs, act = torch.randn(6, 3), torch.randn(6, 2)
+    obs, act = torch.randn(1, 6, 3), torch.randn(1, 6, 2)
     twin = copy.deepcopy(critic)
     with torch.no_grad():
-        twin.biases[-1].add_(1.0)
+        twin.net.biases[-1].add_(1.0)
     torch.testing.assert_close(twin(obs, act), critic(obs, act) + 1.0)
     torch.__future__.set_overwrite_module_params_on_conversion(True)
     try:
@@ -156,16 +157,15 @@ def _policy_grads(policy, loss):
 def test_actor_gradient_contains_exactly_alpha_grad_next_entropy():
     torch.manual_seed(0)
     policy, critic = TanhGaussianPolicy(4, 2, (16, 16)), TwinCritic(4, 2, (16, 16))
-    obs, next_obs = torch.randn(8, 4), torch.randn(8, 4)
-    pi = policy(torch.cat([obs, next_obs]), num_samples=3)
-    q = critic(obs.expand(3, -1, -1), pi.action[:, :8]).min(0).values
-    next_entropy = gaussian_entropy(pi.log_std[8:])
-    here = pi._replace(action=pi.action[:, :8], log_prob=pi.log_prob[:, :8], log_std=pi.log_std[:8])
-    here = here._replace(mean=pi.mean[:8], pre_tanh=pi.pre_tanh[:, :8])
+    obs, next_obs = torch.randn(1, 8, 4), torch.randn(1, 8, 4)
+    pi = policy(torch.cat([obs, next_obs], 1), num_samples=3)
+    here, there = pi.split(8)
+    q = critic(obs.unsqueeze(1).expand(-1, 3, -1, -1), here.action).min(1).values
+    next_entropy = gaussian_entropy(there.log_std)
     for gradient in SSPGConfig.ACTOR_GRADIENTS:
         q_term = losses.actor_q_term(q, here, gradient)
-        with_h = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=ALPHA))
-        without = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=0.0))
+        with_h = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=ALPHA).sum())
+        without = _policy_grads(policy, losses.actor_loss(q_term, next_entropy, alpha=0.0).sum())
         grad_h = _policy_grads(policy, next_entropy.mean())
         for a, b, h in zip(with_h, without, grad_h):
             # Minimising -(... + alpha H): the loss gradient moves by -alpha * grad H(s').
@@ -189,13 +189,14 @@ def _learner(cls, frozen_critic=False, **kwargs):
 def _batch(terminal_all=False):
     g = torch.Generator().manual_seed(1)
     discount = torch.zeros(8) if terminal_all else torch.tensor([0.0, 1, 1, 1, 0, 1, 1, 1])
-    return Batch(
+    parts = (
         torch.randn(8, 4, generator=g),
         torch.rand(8, 2, generator=g) * 2 - 1,
         torch.randn(8, generator=g),
         discount,
         torch.randn(8, 4, generator=g),
     )
+    return Batch(*(t[None] for t in parts))  # One seed: [K=1, B, ...].
 
 
 def test_sspg_actor_uses_the_entropy_of_the_next_state():
@@ -203,7 +204,7 @@ def test_sspg_actor_uses_the_entropy_of_the_next_state():
     # whole gradient is -alpha * grad mean H(.|s'), at the *next* states of the batch.
     learner = _learner(SSPGLearner, frozen_critic=True, entropy_estimator="gaussian")
     with torch.no_grad():
-        learner.critic.weights[-1].zero_()
+        learner.critic.net.weights[-1].zero_()
     batch = _batch()
     reference = TanhGaussianPolicy(4, 2, (16, 16))
     reference.load_state_dict(learner.policy.state_dict())
@@ -220,26 +221,25 @@ def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
     learner = _learner(SSPGLearner, frozen_critic=True, num_action_samples=3)
     assert learner.config.entropy_estimator == "sample"
     with torch.no_grad():
-        learner.critic.weights[-1].zero_()
+        learner.critic.net.weights[-1].zero_()
     batch = _batch()
     reference = TanhGaussianPolicy(4, 2, (16, 16))
     reference.load_state_dict(learner.policy.state_dict())
-    torch.manual_seed(7)
+    reference.noise = [torch.Generator().set_state(learner.policy.noise[0].get_state())]  # The update's noise.
     learner.update(batch)
-    torch.manual_seed(7)
-    out = reference(torch.cat([batch.obs, batch.next_obs]), num_samples=3)
-    next_entropy = -out.log_prob[:, 8:].mean(0)
+    out = reference(torch.cat([batch.obs, batch.next_obs], 1), num_samples=3)
+    next_entropy = -out.log_prob[..., 8:].mean(-2)
     expected = torch.autograd.grad(-ALPHA * next_entropy.mean(), list(reference.parameters()))
     for p, e in zip(learner.policy.parameters(), expected):
         torch.testing.assert_close(p.grad, e, rtol=1e-5, atol=1e-7)
     # It reaches the mean head too (through a = tanh(mu + sigma eps)), unlike the closed form.
-    assert learner.policy.net[-1].weight.grad[:2].abs().sum() > 0
+    assert learner.policy.net.weights[-1].grad[..., :2].abs().sum() > 0
 
 
 def test_sspg_entropy_mask_reaches_the_actor():
     learner = _learner(SSPGLearner, frozen_critic=True, mask_entropy_at_termination=True)
     with torch.no_grad():
-        learner.critic.weights[-1].zero_()
+        learner.critic.net.weights[-1].zero_()
     learner.update(_batch(terminal_all=True))
     # Every s' terminal and masked, Q flat: nothing to learn from.
     assert all(p.grad.abs().sum() == 0 for p in learner.policy.parameters())

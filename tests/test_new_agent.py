@@ -41,42 +41,44 @@ TOY_LEARNER = """
 import torch
 
 from agents.learning import ActorCriticLearner
-from agents.networks import mlp
+from agents.networks import EnsembleMLP
 
 
 class DeterministicPolicy(torch.nn.Module):
-    def __init__(self, obs_dim, action_dim, hidden, noise):
+    def __init__(self, obs_dim, action_dim, hidden, noise, num_seeds, generators):
         super().__init__()
-        self.net = mlp([obs_dim, *hidden, action_dim])
-        self.noise = noise
+        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, action_dim], generators)  # One MLP per seed.
+        self.num_seeds = num_seeds
+        self.exploration = noise
 
-    def forward(self, obs):
+    def forward(self, obs):  # [K, M, D] -> [K, M, A]
         return torch.tanh(self.net(obs))
 
     @torch.no_grad()
-    def act(self, obs, deterministic):
-        action = self(obs)
+    def act(self, obs, deterministic):  # [K, D] -> [K, A]
+        action = self(obs.unsqueeze(1))[:, 0]
         if not deterministic:
-            action = (action + self.noise * torch.randn_like(action)).clamp(-1.0, 1.0)
+            action = (action + self.exploration * torch.randn_like(action)).clamp(-1.0, 1.0)
         return action
 
 
 class ToyLearner(ActorCriticLearner):
     @classmethod
-    def make_policy(cls, obs_dim, action_dim, config):
-        return DeterministicPolicy(obs_dim, action_dim, config.hidden, config.exploration_noise)
+    def make_policy(cls, obs_dim, action_dim, config, num_seeds=1, generators=None):
+        return DeterministicPolicy(obs_dim, action_dim, config.hidden, config.exploration_noise, num_seeds, generators)
 
-    def update(self, batch):
+    def update(self, batch):  # [K, B, ...]: each loss per seed, [K].
         with torch.no_grad():
-            next_q = self.target_critic(batch.next_obs, self.policy(batch.next_obs)).min(0).values
+            next_q = self.target_critic(batch.next_obs, self.policy(batch.next_obs)).min(1).values
             y = batch.reward + self.gamma * batch.discount * next_q
         q = self.critic(batch.obs, batch.action)
-        critic_loss = (q - y).square().mean(-1).sum()
+        critic_loss = (q - y.unsqueeze(1)).square().mean(-1).sum(-1)
         self.critic_step(critic_loss)
-        actor_loss = -self.frozen_critic_q(batch.obs, self.policy(batch.obs)).mean()
+        actor_loss = -self.frozen_critic_q(batch.obs, self.policy(batch.obs)).mean(-1)
         self.actor_step(actor_loss)
         self.update_targets()
-        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(), "toy_metric": q.mean().detach()}
+        toy_metric = q.mean((1, 2)).detach()
+        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(), "toy_metric": toy_metric}
 """
 
 

@@ -216,3 +216,26 @@ def test_a_dir_of_another_sweep_and_an_unreachable_cluster_are_refused(smoke_swe
     done = _sweep(f"--sweep={other}", f"--dir={tmp_path / 'new'}", "--ray_address=127.0.0.1:1")
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert done.returncode == 2 and lines[-1].startswith("error: cannot reach Ray at 127.0.0.1:1"), done.stderr
+
+
+def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_path):
+    directory = str(tmp_path / "out")
+    overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
+    path = _sweep_file(tmp_path, seeds=(0, 1, 2), seeds_per_cell=2, overrides=overrides)
+    done = _sweep(f"--sweep={path}", f"--dir={directory}")
+    assert done.returncode == 0, done.stdout + done.stderr
+    cells = os.path.join(directory, "dmc_cartpole-swingup", "sspg")
+    assert sorted(os.listdir(cells)) == ["seed2", "seeds0-1"]  # Two cells: a group of two, and one seed.
+    assert "seeds 0-1" in done.stdout
+    for seed_dir in ("seeds0-1/seed0", "seeds0-1/seed1", "seed2"):
+        assert len(_rows(os.path.join(cells, seed_dir, "metrics", "eval.csv"))) == 2
+    table = subprocess.run(
+        [sys.executable, "eval/table.py", directory, "--out", str(tmp_path / "table")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert table.returncode == 0, table.stderr
+    assert re.search(r"\| sspg \| 3 \|", open(str(tmp_path / "table") + ".md").read())
+    again = _sweep(f"--sweep={path}", f"--dir={directory}")
+    assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout

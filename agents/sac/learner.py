@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from agents.learning import ActorCriticLearner, policy_metrics
+from agents.learning import ActorCriticLearner, per_seed_mean, policy_metrics
 from agents.replay import Batch
 from agents.sac import losses
 
@@ -19,30 +19,34 @@ class SACLearner(ActorCriticLearner):
     """Soft Actor-Critic with twin critics, Polyak targets and a learned temperature."""
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        b = batch.obs.shape[0]
-        alpha = self.alpha
-        pi = self.policy(torch.cat([batch.obs, batch.next_obs]))
-        log_prob, next_log_prob = pi.log_prob[:, :b], pi.log_prob[:, b:]
+        b = batch.obs.shape[1]  # batch: [K, B, ...], K seeds.
+        alpha = self.alpha[:, None]  # [K, 1]
+        with self.autocast():
+            pi = self.policy(torch.cat([batch.obs, batch.next_obs], 1))
+        here, there = pi.split(b)
 
-        next_q = self.target_critic(batch.next_obs.unsqueeze(0), pi.action[:, b:].detach())
+        with self.autocast():
+            next_q = self.target_critic(batch.next_obs.unsqueeze(1), there.action.detach())
         y = losses.critic_target(
-            batch.reward, batch.discount, next_q, next_log_prob.detach(), alpha=alpha, gamma=self.gamma
+            batch.reward, batch.discount, next_q, there.log_prob.detach(), alpha=alpha, gamma=self.gamma
         )
-        q = self.critic(batch.obs, batch.action)
+        with self.autocast():
+            q = self.critic(batch.obs, batch.action)
         critic_loss = losses.critic_loss(q, y)
         self.critic_step(critic_loss)
 
-        q_pi = self.frozen_critic_q(batch.obs.unsqueeze(0), pi.action[:, :b])
-        actor_loss = losses.actor_loss(q_pi, log_prob, alpha=alpha)
+        q_pi = self.frozen_critic_q(batch.obs.unsqueeze(1), here.action)
+        actor_loss = losses.actor_loss(q_pi, here.log_prob, alpha=alpha)
         self.actor_step(actor_loss)
-        self.alpha_step(-log_prob)
+        entropy = -here.log_prob.mean(1)  # [K, B]
+        self.alpha_step(entropy)
 
         self.update_targets()
         return {
             "critic_loss": critic_loss.detach(),
             "actor_loss": actor_loss.detach(),
-            "entropy": -log_prob.detach().mean(),
-            "alpha": alpha,
-            "q": q.detach().mean(),
-            **policy_metrics(pi.mean[:b], pi.log_std[:b]),
+            "entropy": per_seed_mean(entropy),
+            "alpha": alpha[:, 0],
+            "q": per_seed_mean(q),
+            **policy_metrics(here.mean, here.log_std),
         }

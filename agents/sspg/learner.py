@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import torch
 
-from agents.learning import ActorCriticLearner, policy_metrics
+from agents.learning import ActorCriticLearner, per_seed_mean, policy_metrics
 from agents.replay import Batch
 from agents.sspg import losses
 from agents.sspg.config import SSPGConfig
@@ -21,18 +21,20 @@ class SSPGLearner(ActorCriticLearner):
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         cfg = self.config
-        n, b = cfg.num_action_samples, batch.obs.shape[0]
-        alpha = self.alpha
+        n, b = cfg.num_action_samples, batch.obs.shape[1]  # batch: [K, B, ...], K seeds.
+        alpha = self.alpha[:, None]  # [K, 1]: each seed's own.
         # Line 18: N actions per state. One policy pass serves s (actor) and s' (critic
         # target and H(s')); the critic step in between does not touch the policy.
         needs_log_prob = cfg.entropy_estimator == "sample"
-        pi = self.policy(torch.cat([batch.obs, batch.next_obs]), num_samples=n, with_log_prob=needs_log_prob)
-        here, there = _split(pi, b)
+        with self.autocast():
+            pi = self.policy(torch.cat([batch.obs, batch.next_obs], 1), num_samples=n, with_log_prob=needs_log_prob)
+        here, there = pi.split(b)
         next_entropy = losses.next_state_entropy(there, cfg.entropy_estimator)
         mask = (batch.discount > 0).float() if cfg.mask_entropy_at_termination else 1.0
 
         # Lines 19-20: the critic regresses onto eq. 15 (or 16).
-        next_q = self.target_critic(batch.next_obs.expand(n, -1, -1), there.action.detach())
+        with self.autocast():
+            next_q = self.target_critic(_per_sample(batch.next_obs, n), there.action.detach())
         y = losses.critic_target(
             batch.reward,
             batch.discount,
@@ -43,12 +45,13 @@ class SSPGLearner(ActorCriticLearner):
             entropy_in_critic_target=cfg.entropy_in_critic_target,
             entropy_mask=mask,
         )
-        q = self.critic(batch.obs, batch.action)
+        with self.autocast():
+            q = self.critic(batch.obs, batch.action)
         critic_loss = losses.critic_loss(q, y)
         self.critic_step(critic_loss)
 
         # Lines 21-23: the actor maximises eq. 14 plus alpha * H(s') (Theorem 4.1).
-        q_pi = self.frozen_critic_q(batch.obs.expand(n, -1, -1), here.action)
+        q_pi = self.frozen_critic_q(_per_sample(batch.obs, n), here.action)
         q_term = losses.actor_q_term(q_pi, here, cfg.actor_gradient)
         actor_loss = losses.actor_loss(q_term, next_entropy, alpha=alpha, entropy_mask=mask)
         self.actor_step(actor_loss)
@@ -59,20 +62,13 @@ class SSPGLearner(ActorCriticLearner):
         return {
             "critic_loss": critic_loss.detach(),
             "actor_loss": actor_loss.detach(),
-            "entropy": next_entropy.detach().mean(),
-            "alpha": alpha,
-            "q": q.detach().mean(),
+            "entropy": per_seed_mean(next_entropy),
+            "alpha": alpha[:, 0],
+            "q": per_seed_mean(q),
             **policy_metrics(here.mean, here.log_std),
         }
 
 
-def _split(pi, b: int):
-    """The policy output of one pass over `cat(s, s')` as the parts at `s` and at `s'`."""
-    lp = pi.log_prob
-    here = type(pi)(
-        pi.action[:, :b], None if lp is None else lp[:, :b], pi.log_std[:b], pi.mean[:b], pi.pre_tanh[:, :b]
-    )
-    there = type(pi)(
-        pi.action[:, b:], None if lp is None else lp[:, b:], pi.log_std[b:], pi.mean[b:], pi.pre_tanh[:, b:]
-    )
-    return here, there
+def _per_sample(obs: torch.Tensor, n: int) -> torch.Tensor:
+    """`[K, B, D]` states as `[K, N, B, D]`, one per policy sample (a view)."""
+    return obs.unsqueeze(1).expand(-1, n, -1, -1)

@@ -1,6 +1,8 @@
 """SSPG's math, equation by equation (paper section 5): H(s'), the critic target, the actor loss.
 
-Shapes: `B` transitions, `N` policy samples per state, `J = 2` critics.
+Shapes: `K` seeds (a leading axis every tensor has, trained independently: each loss is
+per seed), `B` transitions, `N` policy samples per state, `J = 2` critics. Every function
+also takes its inputs without the seed axis (axes are counted from the right).
 
 Switches (each one config field away, see `agents/sspg/config.py:SSPGConfig`):
   entropy_estimator: which `H(.|s')` shapes the reward of eq. 7 (`next_state_entropy`).
@@ -26,7 +28,7 @@ AUTHORS_TANH_EPSILON = 1e-6  # The authors' model.py: log(1 - tanh(u)^2 + 1e-6).
 
 
 def next_state_entropy(next_pi: PolicyOutput, estimator: str) -> torch.Tensor:
-    """`H(.|s')` of eq. 7, `[B]`, with gradient to the policy.
+    """`H(.|s')` of eq. 7, `[K, B]`, with gradient to the policy.
 
     Args:
       next_pi: the policy's samples at the next states (`log_prob` needed for "sample").
@@ -37,7 +39,7 @@ def next_state_entropy(next_pi: PolicyOutput, estimator: str) -> torch.Tensor:
     if estimator == "gaussian":
         return gaussian_entropy(next_pi.log_std)
     if estimator == "sample":
-        return -next_pi.log_prob.mean(0)
+        return -next_pi.log_prob.mean(-2)
     raise ValueError(f"entropy_estimator must be 'sample' or 'gaussian', got {estimator!r}.")
 
 
@@ -55,20 +57,20 @@ def critic_target(
     """The regression target of eq. 15 (or eq. 16), without gradient.
 
     Args:
-      reward: `r(s, a)`, `[B]`.
-      discount: `d`, 0 at a termination, 1 otherwise (n-step: see the adder), `[B]`.
-      next_q: target critics at `(s', a'_i)` with `a'_i ~ pi(.|s')`, `[J, N, B]`.
-      next_entropy: `H(.|s')`, `[B]`.
-      alpha: the temperature.
+      reward: `r(s, a)`, `[K, B]`.
+      discount: `d`, 0 at a termination, 1 otherwise (n-step: see the adder), `[K, B]`.
+      next_q: target critics at `(s', a'_i)` with `a'_i ~ pi(.|s')`, `[K, J, N, B]`.
+      next_entropy: `H(.|s')`, `[K, B]`.
+      alpha: the temperature, `[K, 1]` (each seed's) or a number.
       gamma: the discount factor.
       entropy_in_critic_target: eq. 15 when True, eq. 16 when False.
       entropy_mask: multiplies `H(s')`; 0 at terminal `s'` to mask it.
 
     Returns:
-      `y = r + alpha H(s') + gamma d (1/N) sum_i min_j Qbar_j(s', a'_i)`, `[B]`.
+      `y = r + alpha H(s') + gamma d (1/N) sum_i min_j Qbar_j(s', a'_i)`, `[K, B]`.
     """
     with torch.no_grad():
-        next_v = next_q.min(0).values.mean(0)  # eq. 13: V(s') as the mean over the N samples.
+        next_v = next_q.min(-3).values.mean(-2)  # eq. 13: V(s') as the mean over the N samples.
         y = reward + gamma * discount * next_v
         if entropy_in_critic_target:
             y = y + alpha * entropy_mask * next_entropy  # r^pi of eq. 7 inside eq. 15.
@@ -76,25 +78,28 @@ def critic_target(
 
 
 def critic_loss(q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-    """Both critics' mean squared errors against `y`, summed as the authors' code (eq. 15 without its 1/2)."""
-    return (q - y).square().mean(-1).sum()
+    """Both critics' mean squared errors against `y`, summed as the authors' code (eq. 15 without its 1/2).
+
+    `q [K, J, B]`, `y [K, B]`; returns each seed's loss, `[K]`.
+    """
+    return (q - y.unsqueeze(-2)).square().mean(-1).sum(-1)
 
 
 def authors_log_prob(pi: PolicyOutput) -> torch.Tensor:
-    """`log pi(a|s)` as the authors' code computes it, `[N, B]`, with gradient through `u` and the policy.
+    """`log pi(a|s)` as the authors' code computes it, `[K, N, B]`, with gradient through `u` and the policy.
 
     `log N(u; mu, sigma) - sum log(1 - tanh(u)^2 + 1e-6)` with `u` from rsample. The
     epsilon bounds the tanh term: without it, its gradient in `u` is `2 tanh(u)` for ever.
     """
     squash = torch.log(1.0 - torch.tanh(pi.pre_tanh).square() + AUTHORS_TANH_EPSILON).sum(-1)
-    return gaussian_log_prob(pi.pre_tanh, pi.mean, pi.log_std) - squash
+    return gaussian_log_prob(pi.pre_tanh, pi.mean.unsqueeze(-3), pi.log_std.unsqueeze(-3)) - squash
 
 
 def actor_q_term(q: torch.Tensor, pi: PolicyOutput, actor_gradient: str) -> torch.Tensor:
-    """The surrogate whose gradient is the actor's `Q` gradient, `[B]` (to be maximised).
+    """The surrogate whose gradient is the actor's `Q` gradient, `[K, B]` (to be maximised).
 
     Args:
-      q: `min_j Q_j(s, a_i(theta))` with gradient to the actions, `[N, B]`.
+      q: `min_j Q_j(s, a_i(theta))` with gradient to the actions, `[K, N, B]`.
       pi: the policy's samples at the states `s` of the batch.
       actor_gradient:
         "reparameterized": `(1/N) sum_i Q(s, a_i)`, eq. 14 through `a_i = tanh(mu + sigma eps_i)`.
@@ -106,12 +111,13 @@ def actor_q_term(q: torch.Tensor, pi: PolicyOutput, actor_gradient: str) -> torc
           tanh Jacobian carries no gradient, so this is `log N(u_i; mu, sigma)` times the advantage.
     """
     if actor_gradient == "reparameterized":
-        return q.mean(0)
+        return q.mean(-2)
     if actor_gradient == "authors_code":
-        return (authors_log_prob(pi) * q.detach()).mean(0)
+        return (authors_log_prob(pi) * q.detach()).mean(-2)
     if actor_gradient == "likelihood_ratio":
-        advantage = (q - q.mean(0)).detach()
-        return (gaussian_log_prob(pi.pre_tanh.detach(), pi.mean, pi.log_std) * advantage).mean(0)
+        advantage = (q - q.mean(-2, keepdim=True)).detach()
+        log_n = gaussian_log_prob(pi.pre_tanh.detach(), pi.mean.unsqueeze(-3), pi.log_std.unsqueeze(-3))
+        return (log_n * advantage).mean(-2)
     raise ValueError(
         f"actor_gradient must be 'reparameterized', 'authors_code' or 'likelihood_ratio', got {actor_gradient!r}."
     )
@@ -127,12 +133,12 @@ def actor_loss(
     """Minus the actor objective: eq. 14 plus the `alpha * grad H(s')` term of Theorem 4.1.
 
     Args:
-      q_term: `actor_q_term(...)`, `[B]`.
-      next_entropy: `H(.|s')` with gradient to the policy, `[B]`.
-      alpha: the temperature.
+      q_term: `actor_q_term(...)`, `[K, B]`.
+      next_entropy: `H(.|s')` with gradient to the policy, `[K, B]`.
+      alpha: the temperature, `[K, 1]` or a number.
       entropy_mask: multiplies `H(s')`; 0 at terminal `s'` to mask it.
 
     Returns:
-      `-mean_B[q_term + alpha H(s')]`, a scalar.
+      `-mean_B[q_term + alpha H(s')]`, each seed's, `[K]`.
     """
-    return -(q_term + alpha * entropy_mask * next_entropy).mean()
+    return -(q_term + alpha * entropy_mask * next_entropy).mean(-1)
