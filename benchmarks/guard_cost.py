@@ -35,7 +35,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     env = environments.make(args.task, seed=0)
-    agent = agents.make_agent({"name": "sspg"}, env, seed=0, start_steps=1000)
+    agent = agents.make_agent({"name": "sspg"}, env, seeds=(0,), start_steps=1000)
     loop = agents.EnvironmentLoop(env, agent)
     loop.run(num_steps=1000)
     guard = FinitenessGuard(agent.learner.tensors)

@@ -18,6 +18,31 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 
 SECTIONS = [
     (
+        "throughput_seed_groups",
+        "Seeds as a batch axis and bfloat16: aggregate seed-steps per second (the seed-axis issue's bars: "
+        "K=5 float32 at 1.7x ours K=1 float32, K=5 bfloat16 at 3x)",
+        "bash benchmarks/record.sh throughput_seed_groups python benchmarks/throughput.py --rounds 30",
+        "Neither bar is reached on this machine: K=5 float32 gives 1.38x (Walker2d-v5) and 1.37x (walker-walk), "
+        "K=5 bfloat16 1.90x and 1.96x. The profile below shows why: at K=1 the update is already mostly "
+        "matmuls (bmm and baddbmm, about half its time) and memory-bound elementwise passes (ReLU and its "
+        "backward, the output layer's product, Adam), which all grow linearly with K or worse (a K=5 group's "
+        "activations outgrow the cache: bmm time per call grows 5.3x from K=1 to K=5); the per-op overhead "
+        "that stacking amortises is a quarter of a K=1 update, not the half the bars assumed. Under bfloat16 "
+        "the matmuls run about 2.4x faster (the torch.mm rates above), while the elementwise work does not "
+        "shrink on this CPU and autocast's casts add a pass (copy_ is 16% of a bfloat16 step). K=1 bfloat16 "
+        "is level with float32 (1.04x). The CUDA path was not run: no GPU was lent to this issue. sbx "
+        "(`sbx-rl`) is not on the package index this machine reaches, so it is not timed.",
+    ),
+    (
+        "seed_group_profile",
+        "Where a seed group's training step goes (torch profiler, Walker2d-v5, K=5 float32 and bfloat16, K=1)",
+        "bash benchmarks/record.sh seed_group_profile bash -c 'for p in float32 bfloat16; do python "
+        "benchmarks/seed_group_profile.py --num-seeds 5 --precision $p --steps 200 --rows 14; done; python "
+        "benchmarks/seed_group_profile.py --num-seeds 1 --steps 200 --rows 14'",
+        "Absolute times here moved by 1.5x between runs minutes apart (a shared machine); the split and the "
+        "operators' shares are what to read.",
+    ),
+    (
         "throughput",
         "Training throughput against Stable-Baselines3 SAC (the agents issue's bar: SSPG N=1 at 1.5x)",
         "bash benchmarks/record.sh throughput python benchmarks/throughput.py --rounds 72",
@@ -123,6 +148,18 @@ def _fidelity(root: str) -> list[str]:
     ]
 
 
+def _learning(name: str, heading: str, text: str) -> list[str]:
+    """A learning section: its curves drawn from `benchmarks/results/<name>/`, its table against the bars."""
+    root = os.path.join(RESULTS, name)
+    if not os.path.isdir(root):
+        return []
+    from benchmarks.learn_table import table
+
+    plot = [sys.executable, os.path.join(ROOT, "eval", "plot.py"), root, "--out", os.path.join(root, "curves.png")]
+    subprocess.run(plot, check=True, capture_output=True)
+    return [f"{heading}\n", f"{text}\n", table(root), f"![learning curves](benchmarks/results/{name}/curves.png)\n"]
+
+
 def main() -> None:
     sys.path.insert(0, ROOT)
     parts = [
@@ -131,55 +168,40 @@ def main() -> None:
         "Measured on the machine the project is developed on (2 CPU cores, shared, no GPU). Speeds are ratios "
         "against a baseline measured in the same run; absolute rates vary with the machine's other load.\n",
     ]
-    learn = os.path.join(RESULTS, "learn")
-    if os.path.isdir(learn):
-        from benchmarks.learn_table import table
-
-        subprocess.run(
-            [sys.executable, os.path.join(ROOT, "eval", "plot.py"), learn, "--out", os.path.join(learn, "curves.png")],
-            check=True,
-            capture_output=True,
-        )
-        parts += [
-            "## Does it learn?\n",
-            "SSPG with its defaults (the sample entropy of the tanh policy, eq. 15, reparameterised eq. 14, N = 1, "
-            "fixed alpha 0.2) and SAC (learned alpha), 3 seeds each, deterministic evaluation (`tanh(mu)`, "
-            "5 episodes) on a separate environment. Both use lr 1e-3 for actor and critic; all else is the "
-            "default. Regenerate: `bash benchmarks/run_learning.sh` (or one group: "
-            "`bash benchmarks/run_learning.sh sspg` took 22 minutes on 2 cores), then this script. "
-            "Logs: `benchmarks/results/learn/`; each run's resolved config is its `config.json`. "
-            "SSPG's runs are from commit 48adb7f; SAC's and the closed-form runs below from 46773e5, before "
-            "the update's speed changes (the critics' output layer as a dot product, LeanAdam), which "
-            "change floating-point rounding only.\n",
-            table(learn),
-            "![learning curves](benchmarks/results/learn/curves.png)\n",
-        ]
-    variant = os.path.join(RESULTS, "learn_sspg_gaussian_entropy")
-    if os.path.isdir(variant):
-        from benchmarks.learn_table import table
-
-        subprocess.run(
-            [
-                sys.executable,
-                os.path.join(ROOT, "eval", "plot.py"),
-                variant,
-                "--out",
-                os.path.join(variant, "curves.png"),
-            ],
-            check=True,
-            capture_output=True,
-        )
-        parts += [
-            "### SSPG with the closed-form entropy of the pre-tanh Gaussian\n",
-            "The same runs with `agent.entropy_estimator='gaussian'` (section 6.1's "
-            "`0.5 * sum log(2 pi e sigma^2)`, the authors' code's choice; one seed on cartpole-swingup). "
-            "The closed form grows without bound in sigma while the tanh policy's entropy cannot, so "
-            "`alpha * H(s')` drives log-std to its clamp (`benchmarks/results/entropy_saturation.txt`) "
-            "and the training policy stays at its widest. "
-            "Logs: `benchmarks/results/learn_sspg_gaussian_entropy/`.\n",
-            table(variant),
-            "![learning curves, closed-form entropy](benchmarks/results/learn_sspg_gaussian_entropy/curves.png)\n",
-        ]
+    parts += _learning(
+        "learn",
+        "## Does it learn?",
+        "SSPG with its defaults (the sample entropy of the tanh policy, eq. 15, reparameterised eq. 14, N = 1, "
+        "fixed alpha 0.2) and SAC (learned alpha), 3 seeds each, deterministic evaluation (`tanh(mu)`, "
+        "5 episodes) on a separate environment. Both use lr 1e-3 for actor and critic; all else is the "
+        "default. Regenerate: `bash benchmarks/run_learning.sh` (or one group: "
+        "`bash benchmarks/run_learning.sh sspg` took 22 minutes on 2 cores), then this script. "
+        "Logs: `benchmarks/results/learn/`; each run's resolved config is its `config.json`. "
+        "SSPG's runs are from commit 48adb7f; SAC's and the closed-form runs below from 46773e5, before "
+        "the update's speed changes (the critics' output layer as a dot product, LeanAdam), which "
+        "change floating-point rounding only.",
+    )
+    parts += _learning(
+        "learn_sspg_gaussian_entropy",
+        "### SSPG with the closed-form entropy of the pre-tanh Gaussian",
+        "The same runs with `agent.entropy_estimator='gaussian'` (section 6.1's "
+        "`0.5 * sum log(2 pi e sigma^2)`, the authors' code's choice; one seed on cartpole-swingup). "
+        "The closed form grows without bound in sigma while the tanh policy's entropy cannot, so "
+        "`alpha * H(s')` drives log-std to its clamp (`benchmarks/results/entropy_saturation.txt`) "
+        "and the training policy stays at its widest. "
+        "Logs: `benchmarks/results/learn_sspg_gaussian_entropy/`.",
+    )
+    parts += _learning(
+        "learn_bf16",
+        "### The same bars with bfloat16, three seeds trained as one group",
+        "SSPG's runs above repeated with `precision=bfloat16` (the update's matmuls under bfloat16 autocast) "
+        "and the three seeds as one process (`num_seeds=3`), all else as above. Regenerate: "
+        "`python benchmarks/learn.py --env gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 "
+        "--eval-every 2000 --agent sspg --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 --group "
+        "--precision bfloat16 --out benchmarks/results/learn_bf16` and the same with `--env "
+        "dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`. "
+        "Logs: `benchmarks/results/learn_bf16/`.",
+    )
     fidelity = os.path.join(RESULTS, "fidelity")
     if os.path.isdir(fidelity):
         parts += _fidelity(fidelity)

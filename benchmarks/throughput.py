@@ -86,13 +86,12 @@ class _GymView:
         return View()
 
 
-def _sb3(name: str, warmup: int, total: int, device: str):
-    """Returns `run(steps)` for Stable-Baselines3 SAC, after `warmup` untimed steps."""
+def _sac_library(sac_class, name: str, warmup: int, total: int, **kwargs):
+    """Returns `run(steps)` for a Stable-Baselines3-style SAC class at our sizes, after `warmup` untimed steps."""
     import gymnasium
-    from stable_baselines3 import SAC
 
     env = gymnasium.make(name[4:]) if name.startswith("gym:") else _GymView.make(name)
-    model = SAC(
+    model = sac_class(
         "MlpPolicy",
         env,
         learning_starts=warmup,
@@ -101,34 +100,28 @@ def _sb3(name: str, warmup: int, total: int, device: str):
         train_freq=1,
         gradient_steps=1,
         policy_kwargs={"net_arch": [256, 256]},
-        device=device,
         seed=0,
         verbose=0,
+        **kwargs,
     )
     model.learn(total_timesteps=warmup)
     return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
+
+
+def _sb3(name: str, warmup: int, total: int, device: str):
+    """Stable-Baselines3 SAC (PyTorch)."""
+    from stable_baselines3 import SAC
+
+    return _sac_library(SAC, name, warmup, total, device=device)
 
 
 def _sbx(name: str, warmup: int, total: int):
-    """Returns `run(steps)` for sbx SAC (JAX), or None where sbx is not installed."""
+    """sbx SAC (Stable-Baselines3 in JAX), or None where sbx is not installed."""
     try:
-        import gymnasium
         from sbx import SAC
     except ImportError:
         return None
-    env = gymnasium.make(name[4:]) if name.startswith("gym:") else _GymView.make(name)
-    model = SAC(
-        "MlpPolicy",
-        env,
-        learning_starts=warmup,
-        batch_size=256,
-        buffer_size=warmup + total + 10,
-        policy_kwargs={"net_arch": [256, 256]},
-        seed=0,
-        verbose=0,
-    )
-    model.learn(total_timesteps=warmup)
-    return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    return _sac_library(SAC, name, warmup, total)
 
 
 def _median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float, float]:

@@ -82,3 +82,25 @@ def smoke_config(tmp_path, variant: str = "sspg", **overrides):
     config.progress = False
     base.apply(config, overrides)
     return config
+
+
+def kill_at_checkpoint(cmd: list[str], workdir: str, step: int, timeout: float = 600) -> None:
+    """Runs `cmd` (a training run into `workdir`) and SIGKILLs it once a checkpoint at `step` or later exists."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    from launch import checkpoints
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt_dir = os.path.join(workdir, "checkpoints")
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        found = checkpoints.list_checkpoints(ckpt_dir)
+        if found and int(os.path.basename(found[-1])[5:-3]) >= step:
+            proc.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.01)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"

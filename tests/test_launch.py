@@ -13,7 +13,7 @@ import torch
 
 from launch import checkpoints
 from launch.train import ConfigError, train
-from tests.fakes import smoke_config
+from tests.fakes import kill_at_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -75,18 +75,8 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
         f"--config.workdir={workdir}",
         "--config.progress=False",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt_dir = os.path.join(workdir, "checkpoints")
-    deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        found = checkpoints.list_checkpoints(ckpt_dir)
-        if found and int(os.path.basename(found[-1])[5:-3]) >= steps // 2:
-            proc.send_signal(signal.SIGKILL)
-            break
-        time.sleep(0.01)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
-    killed_at = int(os.path.basename(checkpoints.list_checkpoints(ckpt_dir)[-1])[5:-3])
+    kill_at_checkpoint(cmd, workdir, steps // 2)
+    killed_at = int(os.path.basename(checkpoints.list_checkpoints(os.path.join(workdir, "checkpoints"))[-1])[5:-3])
     assert killed_at < steps
 
     resumed = train(smoke_config(tmp_path / "b", num_steps=steps))

@@ -7,10 +7,8 @@ of the same seeds, bit for bit where the arithmetic allows it.
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 import torch
@@ -24,7 +22,7 @@ from agents.sspg.learner import SSPGLearner
 from launch import checkpoints
 from launch.loggers import read_rows
 from launch.train import ConfigError, train
-from tests.fakes import smoke_config
+from tests.fakes import kill_at_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OBS, ACT, B = 4, 2, 16
@@ -179,17 +177,7 @@ def test_a_killed_group_resumes_to_the_same_rows_and_weights(tmp_path):
         f"--config.workdir={workdir}",
         "--config.progress=False",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt_dir = os.path.join(workdir, "checkpoints")
-    deadline = time.time() + 600
-    while time.time() < deadline and proc.poll() is None:
-        found = checkpoints.list_checkpoints(ckpt_dir)
-        if found and int(os.path.basename(found[-1])[5:-3]) >= 600:
-            proc.send_signal(signal.SIGKILL)
-            break
-        time.sleep(0.01)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    kill_at_checkpoint(cmd, workdir, 600)
     resumed = train(_group_config(tmp_path, "b", num_seeds=3, num_steps=1200))
     assert resumed["steps"] == 1200
     for seed in (0, 1, 2):
