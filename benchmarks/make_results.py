@@ -194,12 +194,13 @@ def main() -> None:
     parts += _learning(
         "learn_bf16",
         "### The same bars with bfloat16, three seeds trained as one group",
-        "SSPG's runs above repeated with `precision=bfloat16` (the update's matmuls under bfloat16 autocast) "
-        "and the three seeds as one process (`num_seeds=3`), all else as above. Regenerate: "
+        "SSPG's runs above (and SAC's on InvertedPendulum-v5) repeated with `precision=bfloat16` (the update's "
+        "matmuls under bfloat16 autocast) and the three seeds as one process (`num_seeds=3`), all else as above. "
+        "Regenerate: "
         "`python benchmarks/learn.py --env gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 "
         "--eval-every 2000 --agent sspg --seeds 0 1 2 --set actor_lr=1e-3 critic_lr=1e-3 --group "
         "--precision bfloat16 --out benchmarks/results/learn_bf16` and the same with `--env "
-        "dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`. "
+        "dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500` (and `--agent sac` for SAC). "
         "Logs: `benchmarks/results/learn_bf16/`.",
     )
     fidelity = os.path.join(RESULTS, "fidelity")

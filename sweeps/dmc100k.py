@@ -3,7 +3,8 @@
     python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k
 
 Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate
-environment; each agent's defaults as shipped, no per-task tuning.
+environment; each agent's defaults as shipped, no per-task tuning. Each cell is one
+task x agent with its 5 seeds trained together (about an hour on 2 CPU cores).
 """
 
 from ml_collections import config_dict
@@ -22,6 +23,14 @@ def get_config():
     )
     sweep.agents = ("sspg", "sac")
     sweep.seeds = (0, 1, 2, 3, 4)
-    sweep.seeds_per_cell = 1  # Seeds trained together in one process (seeds as a batch axis).
-    sweep.overrides = {"num_steps": 100_000, "eval_every": 10_000, "eval_episodes": 10, "checkpoint_every": 10_000}
+    # The 5 seeds of a cell train as one process in bfloat16: a group reproduces its single runs, and
+    # bfloat16 met the learning bars as float32 did (RESULTS.md, "The same bars with bfloat16").
+    sweep.seeds_per_cell = 5
+    sweep.overrides = {
+        "num_steps": 100_000,
+        "eval_every": 10_000,
+        "eval_episodes": 10,
+        "checkpoint_every": 10_000,
+        "precision": "bfloat16",
+    }
     return sweep

@@ -14,6 +14,7 @@ def get_config():
     sweep.envs = ("dmc:cartpole-swingup", "dmc:walker-walk")
     sweep.agents = ("official",)
     sweep.seeds = (0, 1, 2, 3, 4)
-    sweep.seeds_per_cell = 1  # Seeds trained together in one process (seeds as a batch axis).
+    # The 5 seeds as one process, in float32 as the authors' code (a group reproduces its single runs).
+    sweep.seeds_per_cell = 5
     sweep.overrides = {"num_steps": 100_000, "eval_every": 10_000, "eval_episodes": 10, "checkpoint_every": 10_000}
     return sweep
