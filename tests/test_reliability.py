@@ -217,7 +217,7 @@ def test_a_nan_stops_the_run_names_the_step_and_keeps_the_last_good_checkpoint(t
     # Updates start once replay holds 32 transitions (step 32): update 250 is at step 281.
     assert "critic_loss became nan at step 281" in str(info.value)
     latest = os.path.realpath(tmp_path / "run" / "checkpoints" / "latest")
-    assert os.path.basename(latest) == "ckpt-250.pt"  # The last episode end before the NaN.
+    assert os.path.basename(latest) == "ckpt-250.pt"  # The last checkpoint (every 50 steps) before the NaN.
     state = checkpoints.load(latest)
     weights = state["agent"]["learner"]
     assert all(t.isfinite().all() for net in ("policy", "critic") for t in weights[net].values())
