@@ -87,7 +87,8 @@ class EnvironmentLoop:
           on_step: called with the step count after every lockstep step (evaluation,
             checkpoints); every seed whose episode ended has already reset.
           on_episode: called with each finished episode's result (its `seed` is the index
-            in the group), after `on_step` of the step it ended on.
+            in the group), before `on_step` of the step it ended on: a checkpoint at that
+            step comes after the episode's row.
           should_stop: polled after every step; True ends the run there (e.g. on SIGTERM).
 
         Returns:
@@ -116,12 +117,12 @@ class EnvironmentLoop:
                     self.total_episodes[k] += 1
                     finished.append(self._result(k, episode))
                     self._begin(k)
-            if on_step is not None:
-                on_step(self.total_steps)
             for result in finished:
                 results.append(result)
                 if on_episode is not None:
                     on_episode(result)
+            if on_step is not None:
+                on_step(self.total_steps)
             if should_stop is not None and should_stop():
                 break
         return results

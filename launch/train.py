@@ -219,6 +219,9 @@ class _Trainer:
             self._save()
 
     def _on_episode(self, result: dict[str, Any]) -> None:
+        # Before `_on_step` of the same step (the loop's order), so a checkpoint there follows this
+        # row; the guard goes first, so a non-finite metric never reaches a row.
+        self.guard.check_metrics(self.state.agent.metrics, result["total_steps"])
         k = result["seed"]
         metrics = {name: value[k] for name, value in self.state.agent.metrics.items()}
         self.logs[k]["train"].write(
