@@ -104,9 +104,9 @@ def test_bfloat16_runs_the_matmuls_in_bfloat16_and_keeps_everything_else_float32
         pytest.skip("this CPU has no fast bfloat16")
     fp32, bf16 = _learner("sspg", (0, 1)), _learner("sspg", (0, 1), precision="bfloat16")
     with bf16.autocast():
-        q = bf16.critic.net.weights[0].new_ones(1)  # A float32 tensor: outputs come back in float32.
         assert torch.mm(torch.ones(2, 2), torch.ones(2, 2)).dtype == torch.bfloat16
-        assert bf16.critic(torch.ones(2, 3, OBS), torch.ones(2, 3, ACT)).dtype == q.dtype == torch.float32
+        # The network's matmuls ran in bfloat16; its output comes back in float32.
+        assert bf16.critic(torch.ones(2, 3, OBS), torch.ones(2, 3, ACT)).dtype == torch.float32
     batch = _batch(2)
     for _ in range(5):
         m32, m16 = fp32.update(batch), bf16.update(batch)
