@@ -7,12 +7,15 @@ CPUs (`threads` of its config, 1 if unset) and `--gpus_per_cell`. Rerunning the 
 command resumes unfinished cells from their checkpoints and skips finished ones. A
 failing cell is retried `--max_retries` times, then reported with its log; the
 others go on, and the sweep exits 1. Ctrl-C stops every running cell with a
-checkpoint (each gets a STOP file) and exits 130.
+checkpoint (each gets a STOP file) and exits 130; so does SIGTERM (`kill PID`, a
+cluster's scheduler), since a sweep in the background (`nohup ... &`) ignores Ctrl-C's
+SIGINT.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 
@@ -72,10 +75,16 @@ def main(argv) -> int:
     except Exception as error:  # noqa: BLE001 - Ray raises a bare Exception when its processes do not start.
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         return _fail(f"cannot start Ray: {reason} Nothing was run; rerun when the machine is less loaded.")
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         return _run(ray, todo, threads, len(cells) - len(todo), len(cells))
     finally:
         ray.shutdown()
+
+
+def _interrupt(signum, frame) -> None:
+    """SIGTERM stops the sweep as Ctrl-C does: every running cell with a checkpoint."""
+    raise KeyboardInterrupt
 
 
 def _start_ray(threads: int):

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+import torch
 
 from launch import checkpoints
 from launch.train import train
@@ -161,6 +162,37 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
     a = _rows(os.path.join(straight["workdir"], "metrics", "eval.csv"))
     b = _rows(os.path.join(cell, "metrics", "eval.csv"))
     assert [(r["step"], r["eval_return_mean"]) for r in a] == [(r["step"], r["eval_return_mean"]) for r in b]
+
+
+def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_path):
+    # A sweep in the background ignores Ctrl-C's SIGINT, so `kill PID` is how it is stopped.
+    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100}
+    sweep = _sweep_file(tmp_path, overrides=overrides)
+    directory = str(tmp_path / "out")
+    args = [f"--sweep={sweep}", f"--dir={directory}"]
+    proc = subprocess.Popen(
+        [sys.executable, SWEEP, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    cell = _cell(directory, "dmc:cartpole-swingup", "sspg", 0)
+    deadline = time.time() + 600
+    while time.time() < deadline and proc.poll() is None:
+        if checkpoints.list_checkpoints(os.path.join(cell, "checkpoints")):
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=900)
+    assert proc.returncode == 130, out + err
+    assert "Stopped; rerun the same command to resume." in out
+    assert not os.path.exists(os.path.join(cell, "cell.json"))
+    final = os.path.realpath(os.path.join(cell, "checkpoints", "latest"))
+    stopped = torch.load(final, weights_only=True)["loop"]["total_steps"]
+    assert stopped == int(os.path.basename(final)[5:-3]) < 1500  # Written where the cell stopped.
+    done = _sweep(*args)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "0 finished, 1 to run" in done.stdout
+    assert json.load(open(os.path.join(cell, "cell.json")))["steps"] == 1500
+    steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
+    assert steps == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
 
 
 def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_path):
