@@ -185,7 +185,10 @@ def _dmc100k() -> list[str]:
     cells = [
         cell
         for name in DMC100K
-        for cell in expand(load_python_file(f"sweeps/{name}.py").get_config(), os.path.join(RESULTS, name))
+        for cell in expand(
+            load_python_file(f"sweeps/{name}.py", "sweep file", "sweeps/dmc100k.py").get_config(),
+            os.path.join(RESULTS, name),
+        )
     ]
     finished_cells = sum(finished(cell) is not None for cell in cells)
     status = f"Cells finished: {finished_cells} of {len(cells)} (a cell is one task x agent x 5 seeds).\n"

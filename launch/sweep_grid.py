@@ -63,12 +63,16 @@ class Cell:
         return os.path.join(self.workdir, "log.txt")
 
 
-def load_python_file(path: str):
-    """A config or sweep file (a path, or one relative to the project root) as a module."""
+def load_python_file(path: str, what: str = "config file", example: str = "configs/walker.py"):
+    """A config or sweep file (a path, or one relative to the project root) as a module.
+
+    Raises:
+      SweepError: naming the file as `what`, with `example`, when there is no such file.
+    """
     name = path if os.path.isabs(path) else os.path.join(ROOT, path)
     if not os.path.isfile(name):
-        raise SweepError(f"sweep base {path} is not a config file (e.g. base='configs/walker.py').")
-    spec = importlib.util.spec_from_file_location(f"_sweep_base_{abs(hash(name))}", name)
+        raise SweepError(f"{path} is not a {what} (e.g. {example}).")
+    spec = importlib.util.spec_from_file_location(f"_loaded_{abs(hash(name))}", name)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -86,7 +90,7 @@ def expand(sweep, directory: str) -> list[Cell]:
     if unknown or missing:
         what = f"unknown field '{unknown[0]}'" if unknown else f"no '{missing[0]}'"
         raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
-    module = load_python_file(values["base"])
+    module = load_python_file(values["base"], "config file for the sweep's base", "base='configs/walker.py'")
     overrides = flatten(values.get("overrides") or {})
     for key in ("envs", "agents", "seeds"):
         if not values[key] or not isinstance(values[key], (list, tuple)):

@@ -227,6 +227,7 @@ BAD_SWEEPS = [
     ({"overrides": {"agent": {"tau": 5.0}}}, "agent.tau must be in (0, 1]"),
     ({"overrides": {"agent": {"alhpa": 0.1}}}, "sweep override 'agent.alhpa' is not a config field"),
     ({"seeds": [0, 0]}, "duplicates"),
+    ({"base": "configs/walkr.py"}, "configs/walkr.py is not a config file for the sweep's base"),
 ]
 
 
