@@ -238,8 +238,12 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
     return lines + [""]
 
 
-def reading(groups, budgets, baseline: str) -> str:
-    """The differences from the baseline in words: which agent is ahead where, as far as the intervals allow."""
+def reading(groups, budgets, baseline: str, reference: Reference | None = None) -> str:
+    """The differences from the baseline in words: which agent is ahead where, as far as the intervals allow.
+
+    With a reference, one sentence more per published figure set: where the baseline itself stands against
+    it, since a win over a baseline weaker than the published one says less.
+    """
     sentences = []
     tasks = results(groups, budgets, baseline)
     for task_agent in sorted({a for _, a in groups} - {baseline}):
@@ -259,7 +263,30 @@ def reading(groups, budgets, baseline: str) -> str:
         if tied:
             text += f"; the interval includes zero on {', '.join(tied)}"
         sentences.append(text + ".")
+    for published in (reference or Reference({}, ())).published:
+        sentences += _against_published(tasks, baseline, published)
     return " ".join(sentences)
+
+
+def _against_published(tasks: list[TaskResult], baseline: str, published: Published) -> list[str]:
+    """The baseline's mean against a published figure set, task by task, by the interval over our seeds."""
+    by = {"below": [], "above": [], "level": []}
+    for task in tasks:
+        if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
+            continue
+        ours, theirs = task.scores[baseline], published.scores[task.env][0]
+        _, low, high = mean_difference(ours, np.array([theirs]))  # The published mean is one fixed point.
+        where = "above" if low > 0 else "below" if high < 0 else "level"
+        by[where].append(f"{task.env.split(':')[-1]} ({ours.mean():.0f} against {theirs:.0f})")
+    if not any(by.values()):
+        return []
+    parts = [f"{k} it on {', '.join(v)}" for k, v in by.items() if v and k != "level"]
+    if by["level"]:
+        parts.append(f"the interval includes it on {', '.join(by['level'])}")
+    return [
+        f"Our {baseline} beside {published.agent} as published ({published.source}) at {published.step} steps, "
+        f"by the 95% interval of its mean over seeds: {'; '.join(parts)}."
+    ]
 
 
 def figure(groups, out: str, reference: Reference | None = None) -> None:
@@ -321,7 +348,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     text = tables(groups, args.steps, reference, args.baseline)
     if args.baseline:
-        text += "\n" + reading(groups, args.steps, args.baseline) + "\n"
+        text += "\n" + reading(groups, args.steps, args.baseline, reference) + "\n"
     command = " ".join(["python eval/table.py", *(argv if argv is not None else sys.argv[1:])])
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     with open(out + ".md", "w") as f:

@@ -53,14 +53,19 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     assert _row(text, "### dmc:b-run at 2000 steps", "sspg").endswith(": cannot tell apart |")
     assert "| State SAC, published (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
     # The aggregate divides by the reference's 1000: sspg (0.92 + 0.60) / 2, and the CSV's SAC (0.3 + 0.7) / 2.
-    aggregate = text[text.index("### Aggregate over 2 tasks") :]
+    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("At 2000 steps")]
     assert "| sspg | 2 x 5 | 0.760 [" in aggregate
     assert "| SAC, published (a CSV) | 2 x - | 0.500 | - |" in aggregate
     assert "State SAC" not in aggregate  # It covers one task of two.
     reading = text.strip().splitlines()[-1]
     assert reading == (
         "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800); "
-        "the interval includes zero on b-run (-50)."
+        "the interval includes zero on b-run (-50). "
+        # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
+        "Our sac beside State SAC as published (a paper) at 2000 steps, by the 95% interval of its mean over "
+        "seeds: below it on a-run (120 against 500). "
+        "Our sac beside SAC as published (a CSV) at 2000 steps, by the 95% interval of its mean over seeds: "
+        "below it on a-run (120 against 300); the interval includes it on b-run (650 against 700)."
     )
 
 
