@@ -126,7 +126,10 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
     task = ray.remote(run_cell).options(
         num_cpus=threads, num_gpus=_GPUS.value, max_retries=_RETRIES.value, retry_exceptions=True
     )
-    limit = _CONCURRENT.value or len(todo)  # Locally, Ray's CPU count already bounds the cells at a time.
+    # Locally, submit only the cells that can start now, so that every submitted cell is running and a stop
+    # reaches it; a cluster gets them all, so that an autoscaler sees the demand.
+    capacity = max(1, int(ray.cluster_resources().get("CPU", threads)) // threads)
+    limit = _CONCURRENT.value or (len(todo) if _ADDRESS.value else capacity)
     start, pending, running, failed = time.time(), list(todo), {}, []
     try:
         while pending or running:
@@ -153,10 +156,8 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
             print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)
     except KeyboardInterrupt:
         print(f"Stopping {len(running)} running cell(s) with a checkpoint...", flush=True)
-        for cell in running.values():
-            open(os.path.join(cell.workdir, STOP_FILE), "w").close()
         try:
-            ray.wait(list(running), num_returns=len(running), timeout=600)
+            _stop(ray, running, STOP_FILE)
         except KeyboardInterrupt:
             pass
         print("Stopped; rerun the same command to resume.", flush=True)
@@ -165,6 +166,22 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
         print(f"{len(failed)} cell(s) failed: {', '.join(c.name for c in failed)}.", flush=True)
         return 1
     return 0
+
+
+def _stop(ray, running: dict, stop_file: str, timeout: float = 600.0, every: float = 2.0) -> None:
+    """Asks every submitted cell to checkpoint and return, and waits until all have (or `timeout`).
+
+    The stop file is written again every `every` seconds: a cell submitted a moment ago, not yet
+    started, has no workdir yet, and at its start it removes a stop file as an earlier run's request.
+    """
+    deadline = time.time() + timeout
+    while running and time.time() < deadline:
+        for cell in running.values():
+            os.makedirs(cell.workdir, exist_ok=True)
+            open(os.path.join(cell.workdir, stop_file), "w").close()
+        ready, _ = ray.wait(list(running), num_returns=len(running), timeout=every)
+        for ref in ready:
+            running.pop(ref)
 
 
 if __name__ == "__main__":

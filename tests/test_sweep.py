@@ -165,9 +165,10 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
 
 
 def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_path):
-    # A sweep in the background ignores Ctrl-C's SIGINT, so `kill PID` is how it is stopped.
-    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100}
-    sweep = _sweep_file(tmp_path, overrides=overrides)
+    # A sweep in the background ignores Ctrl-C's SIGINT, so `kill PID` is how it is stopped. Each cell takes
+    # every core, so one runs and the other waits: a stop must not trip over the cell that has not started.
+    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100, "threads": os.cpu_count()}
+    sweep = _sweep_file(tmp_path, seeds=[0, 1], overrides=overrides)
     directory = str(tmp_path / "out")
     args = [f"--sweep={sweep}", f"--dir={directory}"]
     proc = subprocess.Popen(
@@ -182,17 +183,44 @@ def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_p
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=900)
     assert proc.returncode == 130, out + err
-    assert "Stopped; rerun the same command to resume." in out
+    assert "Stopped; rerun the same command to resume." in out and "Traceback" not in err, err
     assert not os.path.exists(os.path.join(cell, "cell.json"))
+    assert not os.path.exists(_cell(directory, "dmc:cartpole-swingup", "sspg", 1))  # Never submitted.
     final = os.path.realpath(os.path.join(cell, "checkpoints", "latest"))
     stopped = torch.load(final, weights_only=True)["loop"]["total_steps"]
     assert stopped == int(os.path.basename(final)[5:-3]) < 1500  # Written where the cell stopped.
     done = _sweep(*args)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "0 finished, 1 to run" in done.stdout
+    assert "0 finished, 2 to run" in done.stdout
     assert json.load(open(os.path.join(cell, "cell.json")))["steps"] == 1500
     steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
     assert steps == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
+
+
+class _LateStartingRay:
+    """One cell, submitted but not started: it starts on the first wait, removing a stop file as `train` does
+    at its start, and returns once it sees one."""
+
+    def __init__(self, workdir: str):
+        self.stop, self.started = os.path.join(workdir, "STOP"), False
+
+    def wait(self, refs, num_returns, timeout):
+        if not self.started:
+            self.started = True
+            os.remove(self.stop)
+            return [], refs
+        return (refs, []) if os.path.exists(self.stop) else ([], refs)
+
+
+def test_a_stop_reaches_a_cell_that_starts_after_it(tmp_path):
+    from types import SimpleNamespace
+
+    from launch import sweep
+
+    workdir = str(tmp_path / "cell")  # Not created yet: the cell has not started.
+    ray, running = _LateStartingRay(workdir), {"ref": SimpleNamespace(workdir=workdir)}
+    sweep._stop(ray, running, "STOP", timeout=5, every=0.01)
+    assert ray.started and running == {}
 
 
 def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_path):
