@@ -197,7 +197,8 @@ def _dmc100k() -> list[str]:
     status = f"Cells finished: {finished_cells} of {len(cells)} (a cell is one task x agent x 5 seeds).\n"
     dirs = [os.path.join(RESULTS, n) for n in DMC100K if os.path.isdir(os.path.join(RESULTS, n))]
     out = os.path.join(RESULTS, "dmc100k", "results")
-    table = [sys.executable, os.path.join(ROOT, "eval", "table.py"), *dirs, *DMC100K_FLAGS, "--out", out]
+    rel = [os.path.relpath(d, ROOT) for d in (*dirs, out)]  # The page records its command: no machine's paths.
+    table = [sys.executable, os.path.join(ROOT, "eval", "table.py"), *rel[:-1], *DMC100K_FLAGS, "--out", rel[-1]]
     done = subprocess.run(table, cwd=ROOT, capture_output=True, text=True) if dirs else None
     if done is None or done.returncode != 0:
         why = done.stderr.strip().splitlines()[-1] if done else "no sweep folder yet"
