@@ -216,7 +216,13 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
     seeds = min(len(v) for f in finals.values() for v in f.values())
     scores = {a: np.stack([finals[e][a][:seeds] / norm[e] for e in envs], axis=1) for a in complete}
     points, intervals = _estimates(scores)
-    by = "the reference's scores" if reference.normalise else "the best agent's mean on each task"
+    divisors = {norm[e] for e in envs}
+    if not reference.normalise:
+        by = "the best agent's mean on each task"
+    elif len(divisors) == 1:
+        by = f"{divisors.pop():g}, the reference's normalising score for every task"
+    else:
+        by = "each task's normalising score in the reference"
     lines = [
         f"### Aggregate over {len(envs)} tasks (returns divided by {by}; {seeds} seeds per task)\n",
         "| agent | tasks x seeds | mean [95% CI] | IQM [95% CI] |",

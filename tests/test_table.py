@@ -54,6 +54,7 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     assert "| State SAC, published (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
     # The aggregate divides by the reference's 1000: sspg (0.92 + 0.60) / 2, and the CSV's SAC (0.3 + 0.7) / 2.
     aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("At 2000 steps")]
+    assert aggregate.startswith("### Aggregate over 2 tasks (returns divided by 1000, the reference's normalising")
     assert "| sspg | 2 x 5 | 0.760 [" in aggregate
     assert "| SAC, published (a CSV) | 2 x - | 0.500 | - |" in aggregate
     assert "State SAC" not in aggregate  # It covers one task of two.
