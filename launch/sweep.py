@@ -53,7 +53,9 @@ def main(argv) -> int:
     logging.set_verbosity(logging.WARNING)
     from launch import sweep_grid
 
-    directory = os.path.abspath(_DIR.value)
+    # As given: a relative --dir stays relative in every cell's config.json, so logs committed from a
+    # checkout name no machine's path; the cells run from this process's working directory.
+    directory = os.path.normpath(_DIR.value)
     if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
     try:
@@ -135,7 +137,7 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
         while pending or running:
             while pending and len(running) < limit:
                 cell = pending.pop(0)
-                running[task.remote(cell.config)] = cell
+                running[task.remote(cell.config, os.getcwd())] = cell
             ready, _ = ray.wait(list(running), num_returns=1)
             cell = running.pop(ready[0])
             done += 1

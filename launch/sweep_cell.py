@@ -14,8 +14,13 @@ from typing import Any
 from launch.sweep_grid import CELL_FILE
 
 
-def run_cell(config: dict[str, Any]) -> dict[str, Any]:
+def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
     """Trains (or resumes) one cell; returns its summary. A finished cell writes `cell.json`.
+
+    Args:
+      config: the cell's run config.
+      cwd: the sweep's working directory, which a relative workdir is relative to (a Ray
+        worker starts in a folder of Ray's own).
 
     Raises:
       whatever training raises: Ray retries the cell, then the sweep reports it.
@@ -23,6 +28,8 @@ def run_cell(config: dict[str, Any]) -> dict[str, Any]:
     from launch.train import train
 
     workdir = config["workdir"]
+    if cwd is not None and not os.path.isabs(workdir):
+        os.chdir(cwd)
     os.makedirs(workdir, exist_ok=True)
     start = time.time()
     with open(os.path.join(workdir, "log.txt"), "a") as log, contextlib.redirect_stdout(log):

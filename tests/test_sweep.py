@@ -22,9 +22,9 @@ SWEEP = os.path.join(ROOT, "launch", "sweep.py")
 GRID = ("dmc:cartpole-swingup", "dmc:point_reach-easy"), ("sspg", "sac"), (0, 1)
 
 
-def _sweep(*args, timeout=900):
+def _sweep(*args, timeout=900, cwd=ROOT):
     cmd = [sys.executable, SWEEP, *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd)
 
 
 def _sweep_file(tmp_path, name="sweep.py", **fields):
@@ -245,6 +245,18 @@ def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_pat
     assert f"log: {os.path.join(bad, 'log.txt')}" in done.stdout
     assert open(os.path.join(bad, "log.txt")).read().count("--- cell started") == 2
     assert os.path.exists(os.path.join(_cell(directory, "dmc:cartpole-swingup", "sspg", 0), "cell.json"))
+
+
+def test_a_relative_dir_is_rooted_where_the_sweep_runs_and_recorded_as_given(tmp_path):
+    # Ray's workers start in a folder of their own; the cells must still land under the sweep's working
+    # directory, and config.json must name no machine's path, so committed logs are portable.
+    sweep = _sweep_file(tmp_path, overrides={"num_steps": 200, "checkpoint_every": 100})
+    done = _sweep(f"--sweep={sweep}", "--dir=out/../out", cwd=str(tmp_path))
+    assert done.returncode == 0, done.stdout + done.stderr
+    cell = os.path.join("out", "dmc_cartpole-swingup", "sspg", "seed0")
+    assert json.load(open(tmp_path / cell / "cell.json"))["steps"] == 200
+    assert json.load(open(tmp_path / cell / "config.json"))["workdir"] == cell
+    assert not os.path.exists(os.path.join(ROOT, "out"))
 
 
 BAD_SWEEPS = [
