@@ -206,7 +206,58 @@ def _dmc100k() -> list[str]:
     with open(os.path.join(RESULTS, "dmc100k", "results.md")) as f:
         page = f.read().split("-->", 1)[-1].strip()
     page = page.replace("### ", "#### ")
-    return [heading, protocol, status, page + "\n", "![DMC-100k curves](benchmarks/results/dmc100k/results.png)\n"]
+    figure = "![DMC-100k curves](benchmarks/results/dmc100k/results.png)\n"
+    return [heading, protocol, status, page + "\n", figure, _dmc100k_learners(dirs)]
+
+
+def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
+    """What each agent's learner reports at `step` (train.csv), beside the entropy of a uniform policy.
+
+    A policy whose entropy stays at the uniform maximum (A x log 2 on [-1, 1]^A) has not left random
+    actions: with SSPG's fixed alpha, `alpha * H` per step is then of the order of a DMC step's reward.
+    """
+    import math
+
+    import numpy as np
+
+    import environments
+    from eval.plot import agent_label, find_runs
+    from launch.loggers import read_rows
+    from launch.resolve import read_config_json
+
+    rows: dict[tuple[str, str], list[dict]] = {}
+    for run in find_runs(dirs):
+        config = read_config_json(run)
+        _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
+        last = [r for r in train if int(float(r["step"])) <= step]
+        # A seed that reached `step`: its last episode (1000 steps in DMC) ends within 1000 of it.
+        if config and last and int(float(last[-1]["step"])) >= step - 1000:
+            rows.setdefault((config["env"], agent_label(config)), []).append(last[-1])
+    if not rows:
+        return ""
+    lines = [
+        f"What the learners report at the last training episode before {step} steps (train.csv, mean over "
+        "seeds); the uniform policy's entropy on [-1, 1]^A is A log 2:\n",
+        "| task | agent | seeds | alpha | entropy | uniform entropy | below uniform | Q |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    near_uniform = []
+    for (env, agent), seeds in sorted(rows.items()):
+        mean = {k: float(np.mean([float(r[k]) for r in seeds])) for k in ("alpha", "entropy", "q")}
+        uniform = environments.make(env, seed=0).action_spec().shape[0] * math.log(2)
+        below = uniform - mean["entropy"]  # In nats; a differential entropy can be negative, so no ratio.
+        if below <= 0.05 * uniform:
+            near_uniform.append(f"{agent} on {env.removeprefix('dmc:')} ({below:.2f} nats below)")
+        lines.append(
+            f"| {env} | {agent} | {len(seeds)} | {mean['alpha']:.3g} | {mean['entropy']:.2f} | {uniform:.2f} | "
+            f"{below:.2f} | {mean['q']:.1f} |"
+        )
+    where = "; ".join(near_uniform) or "none"
+    lines.append(
+        "\nPolicies within 5% of the uniform entropy at that point, so still acting close to uniformly at "
+        f"random in training: {where}.\n"
+    )
+    return "\n".join(lines)
 
 
 def _against_default(groups) -> str:
