@@ -242,9 +242,10 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     near_uniform = []
+    uniforms = {env: environments.make(env, seed=0).action_spec().shape[0] * math.log(2) for env, _ in rows}
     for (env, agent), seeds in sorted(rows.items()):
         mean = {k: float(np.mean([float(r[k]) for r in seeds])) for k in ("alpha", "entropy", "q")}
-        uniform = environments.make(env, seed=0).action_spec().shape[0] * math.log(2)
+        uniform = uniforms[env]
         below = uniform - mean["entropy"]  # In nats; a differential entropy can be negative, so no ratio.
         if below <= 0.05 * uniform:
             near_uniform.append(f"{agent} on {env.removeprefix('dmc:')} ({below:.2f} nats below)")
