@@ -178,7 +178,7 @@ def _dmc100k() -> list[str]:
         "environment. Intervals are 95% stratified-bootstrap intervals over seeds (rliable); the difference "
         "column is each agent's mean minus SAC's with a 95% percentile-bootstrap interval, seeds resampled "
         "within each agent (with 5 seeds such intervals are narrower than they should be: read them as a "
-        "guide). Published State SAC figures are CURL's Table 1 and pytorch_sac's CSV "
+        "guide). Published SAC figures are CURL's Table 1, pytorch_sac's CSV and TD-MPC2's SAC baseline CSVs "
         "(`benchmarks/dmc100k_reference.json`, from the anchors); the reading under the table says where our "
         "SAC stands against them, since a win over a weaker SAC than the published one says less. Run: "
         "`python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k` and "
