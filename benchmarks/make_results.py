@@ -105,6 +105,14 @@ def _block(path: str) -> str:
         return "```\n" + f.read().rstrip() + "\n```\n"
 
 
+def _plot_curves(root: str) -> None:
+    """`eval/plot.py` on a results folder, run from the repository root with relative paths, since the
+    `curves.md` it writes records its command: no machine's paths."""
+    rel = os.path.relpath(root, ROOT)
+    plot = [sys.executable, "eval/plot.py", rel, "--out", os.path.join(rel, "curves.png")]
+    subprocess.run(plot, check=True, capture_output=True, cwd=ROOT)
+
+
 def _fidelity(root: str) -> list[str]:
     """The fidelity rerun: the paper's and the authors' SSPG beside our default, from the logs."""
     import numpy as np
@@ -112,11 +120,7 @@ def _fidelity(root: str) -> list[str]:
     from benchmarks.fidelity_table import _train_stats, finished_runs, table
     from eval.plot import aggregate, load_groups
 
-    subprocess.run(
-        [sys.executable, os.path.join(ROOT, "eval", "plot.py"), root, "--out", os.path.join(root, "curves.png")],
-        check=True,
-        capture_output=True,
-    )
+    _plot_curves(root)
     runs = finished_runs(root)
     groups, stats = load_groups(runs), _train_stats(runs)
     at_bound = {}
@@ -293,8 +297,7 @@ def _learning(name: str, heading: str, text: str) -> list[str]:
         return []
     from benchmarks.learn_table import table
 
-    plot = [sys.executable, os.path.join(ROOT, "eval", "plot.py"), root, "--out", os.path.join(root, "curves.png")]
-    subprocess.run(plot, check=True, capture_output=True)
+    _plot_curves(root)
     return [f"{heading}\n", f"{text}\n", table(root), f"![learning curves](benchmarks/results/{name}/curves.png)\n"]
 
 
