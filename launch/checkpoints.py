@@ -146,7 +146,7 @@ def resolve(path: str) -> str:
             )
         latest = os.path.join(directory, LATEST)
         if os.path.exists(latest):
-            return os.path.realpath(latest)
+            return _followed(latest)
         found = list_checkpoints(directory)
         if not found:
             raise CheckpointError(f"{directory} holds no checkpoint (ckpt-<step>.pt).")
@@ -155,6 +155,19 @@ def resolve(path: str) -> str:
         raise CheckpointError(f"Checkpoint {path} does not exist.")
     if not stat.S_ISREG(os.stat(path).st_mode):
         raise CheckpointError(f"Checkpoint {path} is not a regular file: give a checkpoint file or a run's workdir.")
+    return _followed(path)
+
+
+def _followed(path: str) -> str:
+    """The file `path` names once its links are followed, as relative as `path` was given.
+
+    Unlike `os.path.realpath`, a relative workdir's checkpoint stays relative, so the
+    logs a run writes (and commits) name it the same way `save` does.
+    """
+    for _ in range(40):  # The kernel's own limit on a chain of links.
+        if not os.path.islink(path):
+            return path
+        path = os.path.join(os.path.dirname(path), os.readlink(path))
     return os.path.realpath(path)
 
 

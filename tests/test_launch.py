@@ -144,6 +144,20 @@ def test_rerun_with_more_steps_resumes(tmp_path):
     assert steps == [200, 400]
 
 
+def test_a_relative_workdir_resumes_from_a_relative_checkpoint(tmp_path, monkeypatch, capsys):
+    # A sweep's logs are committed: they must not name the machine's absolute paths.
+    monkeypatch.chdir(tmp_path)
+    config = smoke_config(tmp_path, num_steps=200)
+    config.workdir = "run"
+    train(config)
+    config.num_steps = 400
+    capsys.readouterr()
+    summary = train(config)
+    first = os.path.join("run", "checkpoints", "ckpt-200.pt")
+    assert f"Resumed run from {first} at step 200." in capsys.readouterr().out
+    assert summary["checkpoint"] == os.path.join("run", "checkpoints", "ckpt-400.pt")
+
+
 def test_corrupt_checkpoint_names_the_file_and_the_previous_one(tmp_path):
     summary = train(smoke_config(tmp_path, num_steps=400))
     latest = os.path.realpath(os.path.join(summary["workdir"], "checkpoints", "latest"))
