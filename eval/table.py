@@ -245,54 +245,61 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
 
 
 def reading(groups, budgets, baseline: str, reference: Reference | None = None) -> str:
-    """The differences from the baseline in words: which agent is ahead where, as far as the intervals allow.
-
-    With a reference, one sentence more per published figure set: where the baseline itself stands against
-    it, since a win over a baseline weaker than the published one says less.
+    """The table in two sentences: which agent is ahead of the baseline where, as far as the intervals allow;
+    and, with a reference, where the baseline itself stands against the published figures (a win over a
+    baseline weaker than the published one says less).
     """
-    sentences = []
     tasks = results(groups, budgets, baseline)
+    clauses, steps = [], set()
     for task_agent in sorted({a for _, a in groups} - {baseline}):
         by = {"ahead": [], "behind": [], "cannot tell apart": []}
-        step = None
         for task in tasks:
             if task_agent in task.differences:
                 d, low, high = task.differences[task_agent]
                 by[verdict(low, high)].append(f"{task.env.split(':')[-1]} ({d:+.0f})")
-                step = task.step
-        if step is None:
+                steps.add(task.step)
+        if not any(by.values()):
             continue
         parts = [f"{k} on {', '.join(v)}" for k, v in by.items() if v and k != "cannot tell apart"]
-        tied = by["cannot tell apart"]
-        text = f"At {step} steps, by the 95% interval of its mean return minus {baseline}'s, {task_agent} is "
-        text += "; ".join(parts) if parts else "ahead nowhere and behind nowhere"
-        if tied:
-            text += f"; the interval includes zero on {', '.join(tied)}"
-        sentences.append(text + ".")
-    for published in (reference or Reference({}, ())).published:
-        sentences += _against_published(tasks, baseline, published)
-    return " ".join(sentences)
+        if by["cannot tell apart"]:
+            parts.append(f"cannot be told apart from it on {', '.join(by['cannot tell apart'])}")
+        clauses.append(f"{task_agent} is {' and '.join(parts)}")
+    sentences = []
+    if clauses:
+        when = f"At {steps.pop()} steps" if len(steps) == 1 else "At each task's last evaluation"
+        sentences.append(f"{when}, by the 95% interval of its mean return minus {baseline}'s, {'; '.join(clauses)}.")
+    published = _against_published(tasks, baseline, (reference or Reference({}, ())).published)
+    return " ".join(sentences + published)
 
 
-def _against_published(tasks: list[TaskResult], baseline: str, published: Published) -> list[str]:
-    """The baseline's mean against a published figure set, task by task, by the interval over our seeds."""
-    by = {"below": [], "above": [], "level": []}
-    for task in tasks:
-        if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
-            continue
-        ours, theirs = task.scores[baseline], published.scores[task.env][0]
-        _, low, high = mean_difference(ours, np.array([theirs]))  # The published mean is one fixed point.
-        where = "above" if low > 0 else "below" if high < 0 else "level"
-        by[where].append(f"{task.env.split(':')[-1]} ({ours.mean():.0f} against {theirs:.0f})")
-    if not any(by.values()):
+def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Published, ...]) -> list[str]:
+    """One sentence: the baseline's mean against every published figure, where our seeds' interval excludes it."""
+    parts, level, total = [], 0, 0
+    for published in sets:
+        by = {"below": [], "above": []}
+        for task in tasks:
+            if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
+                continue
+            ours, theirs = task.scores[baseline], published.scores[task.env][0]
+            _, low, high = mean_difference(ours, np.array([theirs]))  # The published mean is one fixed point.
+            total += 1
+            if low > 0 or high < 0:
+                by["above" if low > 0 else "below"].append(
+                    f"{task.env.split(':')[-1]} ({ours.mean():.0f} against {theirs:.0f})"
+                )
+            else:
+                level += 1
+        named = f"{published.agent} ({published.source})"
+        for where, found in by.items():
+            if found:
+                parts.append(f"{where} {named} on {', '.join(found)}")
+                named = "it"
+    if not total:
         return []
-    parts = [f"{k} it on {', '.join(v)}" for k, v in by.items() if v and k != "level"]
-    if by["level"]:
-        parts.append(f"the interval includes it on {', '.join(by['level'])}")
-    return [
-        f"Our {baseline} beside {published.agent} as published ({published.source}) at {published.step} steps, "
-        f"by the 95% interval of its mean over seeds: {'; '.join(parts)}."
-    ]
+    if not parts:
+        return [f"Our {baseline}'s 95% interval over seeds includes every published figure ({total})."]
+    rest = f"; it includes the other {level} of {total} published figures" if level else ""
+    return [f"Our {baseline}, by the 95% interval of its mean over seeds, is {'; '.join(parts)}{rest}."]
 
 
 def figure(groups, out: str, reference: Reference | None = None) -> None:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from eval import table
+from eval.plot import find_runs, load_groups
 from tests.fakes import fake_run
 
 SSPG = {"dmc:a-run": [900, 910, 920, 930, 940], "dmc:b-run": [400, 500, 600, 700, 800]}
@@ -59,14 +60,23 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     assert "| SAC, published (a CSV) | 2 x - | 0.500 | - |" in aggregate
     assert "State SAC" not in aggregate  # It covers one task of two.
     reading = text.strip().splitlines()[-1]
-    assert reading == (
-        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800); "
-        "the interval includes zero on b-run (-50). "
+    assert reading == (  # Two sentences: the agents against the baseline, then the baseline against the papers.
+        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
+        "and cannot be told apart from it on b-run (-50). "
         # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
-        "Our sac beside State SAC as published (a paper) at 2000 steps, by the 95% interval of its mean over "
-        "seeds: below it on a-run (120 against 500). "
-        "Our sac beside SAC as published (a CSV) at 2000 steps, by the 95% interval of its mean over seeds: "
-        "below it on a-run (120 against 300); the interval includes it on b-run (650 against 700)."
+        "Our sac, by the 95% interval of its mean over seeds, is below State SAC (a paper) on a-run (120 against "
+        "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 published figures."
+    )
+
+
+def test_reading_names_every_agent_in_one_sentence_and_an_agent_on_some_tasks_only(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    for seed, value in enumerate([10, 12, 14, 16, 18]):  # A preset of sspg on one task: far behind sac there.
+        fake_run(runs, "dmc:b-run", "sspg", seed, [value, value], variant="official")
+    text = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac")
+    assert text == (
+        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
+        "and cannot be told apart from it on b-run (-50); sspg:official is behind on b-run (-636)."
     )
 
 
