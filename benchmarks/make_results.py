@@ -230,6 +230,7 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
     from launch.resolve import read_config_json
 
     rows: dict[tuple[str, str], list[dict]] = {}
+    gaussian = set()  # Agents whose reported entropy is the pre-tanh Gaussian's, which A log 2 does not bound.
     for run in find_runs(dirs):
         config = read_config_json(run)
         _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
@@ -237,31 +238,52 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
         # A seed that reached `step`: its last episode (1000 steps in DMC) ends within 1000 of it.
         if config and last and int(float(last[-1]["step"])) >= step - 1000:
             rows.setdefault((config["env"], agent_label(config)), []).append(last[-1])
+            if config["agent"].get("entropy_estimator") == "gaussian":
+                gaussian.add(agent_label(config))
     if not rows:
         return ""
     lines = [
         f"What the learners report at the last training episode before {step} steps (train.csv, mean over "
-        "seeds); the uniform policy's entropy on [-1, 1]^A is A log 2:\n",
-        "| task | agent | seeds | alpha | entropy | uniform entropy | below uniform | Q |",
-        "|---|---|---|---|---|---|---|---|",
+        "seeds); the uniform policy's entropy on [-1, 1]^A is A log 2; `log-std at bound` is the share of "
+        "pre-tanh log-std entries at their upper clamp, `max abs mu` the largest pre-tanh mean:\n",
+        "| task | agent | seeds | alpha | entropy | uniform entropy | below uniform | log-std at bound | "
+        "max abs mu | Q |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     near_uniform = []
     uniforms = {env: environments.make(env, seed=0).action_spec().shape[0] * math.log(2) for env, _ in rows}
+
+    def mean(seeds: list[dict], key: str) -> float:
+        values = [float(r[key]) for r in seeds if r.get(key) not in (None, "")]
+        return float(np.mean(values)) if values else math.nan
+
     for (env, agent), seeds in sorted(rows.items()):
-        mean = {k: float(np.mean([float(r[k]) for r in seeds])) for k in ("alpha", "entropy", "q")}
-        uniform = uniforms[env]
-        below = uniform - mean["entropy"]  # In nats; a differential entropy can be negative, so no ratio.
-        if below <= 0.05 * uniform:
-            near_uniform.append(f"{agent} on {env.removeprefix('dmc:')} ({below:.2f} nats below)")
+        entropy, uniform = mean(seeds, "entropy"), uniforms[env]
+        below = "-"
+        if agent not in gaussian:
+            gap = uniform - entropy  # In nats; a differential entropy can be negative, so no ratio.
+            below = f"{gap:.2f}"
+            if gap <= 0.05 * uniform:
+                near_uniform.append(f"{agent} on {env.removeprefix('dmc:')} ({gap:.2f} nats below)")
+        extra = " | ".join(
+            "-" if math.isnan(v) else f"{v:{f}}"
+            for v, f in ((mean(seeds, "log_std_at_max"), ".2f"), (mean(seeds, "mu_abs_max"), ".3g"))
+        )
         lines.append(
-            f"| {env} | {agent} | {len(seeds)} | {mean['alpha']:.3g} | {mean['entropy']:.2f} | {uniform:.2f} | "
-            f"{below:.2f} | {mean['q']:.1f} |"
+            f"| {env} | {agent} | {len(seeds)} | {mean(seeds, 'alpha'):.3g} | {entropy:.2f} | {uniform:.2f} | "
+            f"{below} | {extra} | {mean(seeds, 'q'):.1f} |"
         )
     where = "; ".join(near_uniform) or "none"
     lines.append(
         "\nPolicies within 5% of the uniform entropy at that point, so still acting close to uniformly at "
         f"random in training: {where}.\n"
     )
+    if gaussian:
+        lines.append(
+            f"{', '.join(sorted(gaussian))} reports the entropy of its pre-tanh Gaussian "
+            '(`agent.entropy_estimator="gaussian"`, the authors\' choice), which A log 2 does not bound, so '
+            "no gap is given.\n"
+        )
     return "\n".join(lines)
 
 
