@@ -22,6 +22,7 @@ import dataclasses
 import json
 import os
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -303,6 +304,19 @@ def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
 
 
 def figure(groups, out: str, reference: Reference | None = None) -> None:
+    """Writes `draw`'s figure to `out`."""
+    import matplotlib.pyplot as plt
+
+    fig = draw(groups, reference)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def draw(groups, reference: Reference | None = None):
+    """One panel per env (mean and 95% band per agent, published figures as marks) and one legend for all.
+
+    Each agent and each published set keeps its colour in every panel, so panels read against each other.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -310,9 +324,18 @@ def figure(groups, out: str, reference: Reference | None = None) -> None:
 
     reference = reference or Reference({}, ())
     envs = sorted({env for env, _ in groups})
+    agents = sorted({agent for _, agent in groups})
+    palette = plt.get_cmap("tab10").colors
+    colour = {agent: palette[i % len(palette)] for i, agent in enumerate(agents)}
+    agent_labels = []  # With the seeds each agent has: one count, or the fewest-most over its panels.
+    for a in agents:
+        n = sorted({len(s) for (_, b), s in groups.items() if b == a})
+        agent_labels.append(f"{a} (n={n[0]})" if len(n) == 1 else f"{a} (n={n[0]}-{n[-1]})")
+    published_labels = [f"{p.agent}, published ({p.source})" for p in reference.published]
     cols = min(3, len(envs))
     rows = (len(envs) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.4 * rows + 0.8), squeeze=False)
+    handles: dict[str, Any] = {}
     for ax, env in zip(axes.flat, envs):
         for (e, agent), seeds in sorted(groups.items()):
             if e != env:
@@ -321,22 +344,29 @@ def figure(groups, out: str, reference: Reference | None = None) -> None:
             values = np.stack([_at(seeds, t) for t in common], axis=1)  # [seeds, steps]
             # The mean's 95% bootstrap interval at each step (rows 0 and 1: low and high; column 0: the mean).
             band = np.array([_estimates({agent: values[:, [i]]}, reps=500)[1][agent][:, 0] for i in range(len(common))])
-            ax.plot(common, values.mean(0), label=f"{agent} (n={len(seeds)})")
-            ax.fill_between(common, band[:, 0], band[:, 1], alpha=0.25)
-        for p in reference.published:
+            (line,) = ax.plot(common, values.mean(0), color=colour[agent], label=agent)
+            handles[agent_labels[agents.index(agent)]] = line
+            ax.fill_between(common, band[:, 0], band[:, 1], color=colour[agent], alpha=0.25)
+        for j, p in enumerate(reference.published):
             if env in p.scores:
                 mean, spread = p.scores[env]
-                ax.errorbar([p.step], [mean], yerr=spread, fmt="x", capsize=3, label=f"{p.agent} ({p.source})")
+                mark = palette[(len(agents) + j) % len(palette)]
+                handles[published_labels[j]] = ax.errorbar(
+                    [p.step], [mean], yerr=spread, fmt="xD^sv"[j % 5], color=mark, capsize=3, markersize=6
+                )
         ax.set_title(env)
         ax.set_xlabel("environment steps")
         ax.set_ylabel("evaluation return")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
     for ax in list(axes.flat)[len(envs) :]:
         ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    # Agents first, then the published sets, each in its own order (not the order the panels first show them).
+    rank = {label: i for i, label in enumerate(agent_labels + published_labels)}
+    labels = sorted(handles, key=rank.__getitem__)
+    fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=min(3, len(labels)), fontsize="small")
+    legend_rows = (len(handles) + 2) // 3
+    fig.tight_layout(rect=(0, 0.045 * legend_rows / rows, 1, 1))
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -80,6 +80,29 @@ def test_reading_names_every_agent_in_one_sentence_and_an_agent_on_some_tasks_on
     )
 
 
+def test_the_figure_keeps_each_agents_colour_in_every_panel_and_has_one_legend(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    for seed in range(3):  # An agent on the second task only: the one that would shift colours per panel.
+        fake_run(runs, "dmc:b-run", "aaa", seed, [1, 2])
+    fig = table.draw(load_groups(find_runs([str(runs)])), table.load_reference(_reference(tmp_path / "ref.json")))
+    colours = {}
+    for ax in fig.axes:
+        assert ax.get_legend() is None
+        for line in ax.get_lines():
+            if not line.get_label().startswith("_"):
+                colours.setdefault(line.get_label(), set()).add(line.get_color())
+    assert set(colours) == {"aaa", "sac", "sspg"} and all(len(c) == 1 for c in colours.values())
+    assert len({c.pop() for c in colours.values()}) == 3
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == [
+        "aaa (n=3)",
+        "sac (n=5)",
+        "sspg (n=5)",
+        "State SAC, published (a paper)",
+        "SAC, published (a CSV)",
+    ]
+
+
 def test_table_names_seeds_short_of_the_budget(tmp_path):
     runs = _sweep(tmp_path / "runs", short_seed=True)
     out = str(tmp_path / "results")
