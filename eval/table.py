@@ -327,10 +327,10 @@ def draw(groups, reference: Reference | None = None):
     agents = sorted({agent for _, agent in groups})
     palette = plt.get_cmap("tab10").colors
     colour = {agent: palette[i % len(palette)] for i, agent in enumerate(agents)}
-    agent_labels = []  # With the seeds each agent has: one count, or the fewest-most over its panels.
+    agent_labels = {}  # With the seeds each agent has: one count, or the fewest-most over its panels.
     for a in agents:
         n = sorted({len(s) for (_, b), s in groups.items() if b == a})
-        agent_labels.append(f"{a} (n={n[0]})" if len(n) == 1 else f"{a} (n={n[0]}-{n[-1]})")
+        agent_labels[a] = f"{a} (n={n[0]})" if len(n) == 1 else f"{a} (n={n[0]}-{n[-1]})"
     published_labels = [f"{p.agent}, published ({p.source})" for p in reference.published]
     cols = min(3, len(envs))
     rows = (len(envs) + cols - 1) // cols
@@ -345,7 +345,7 @@ def draw(groups, reference: Reference | None = None):
             # The mean's 95% bootstrap interval at each step (rows 0 and 1: low and high; column 0: the mean).
             band = np.array([_estimates({agent: values[:, [i]]}, reps=500)[1][agent][:, 0] for i in range(len(common))])
             (line,) = ax.plot(common, values.mean(0), color=colour[agent], label=agent)
-            handles[agent_labels[agents.index(agent)]] = line
+            handles[agent_labels[agent]] = line
             ax.fill_between(common, band[:, 0], band[:, 1], color=colour[agent], alpha=0.25)
         for j, p in enumerate(reference.published):
             if env in p.scores:
@@ -361,8 +361,7 @@ def draw(groups, reference: Reference | None = None):
     for ax in list(axes.flat)[len(envs) :]:
         ax.axis("off")
     # Agents first, then the published sets, each in its own order (not the order the panels first show them).
-    rank = {label: i for i, label in enumerate(agent_labels + published_labels)}
-    labels = sorted(handles, key=rank.__getitem__)
+    labels = [k for k in [*agent_labels.values(), *published_labels] if k in handles]
     fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=min(3, len(labels)), fontsize="small")
     legend_rows = (len(handles) + 2) // 3
     fig.tight_layout(rect=(0, 0.045 * legend_rows / rows, 1, 1))
