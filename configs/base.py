@@ -43,7 +43,7 @@ OFFICIAL = {
     "agent.updates_per_step": 1.0,
     "agent.n_step": 1,
 }
-HUMANOID_SSPG_ALPHA = 0.1  # The authors' Humanoid setting, which the humanoid configs give every SSPG variant.
+HUMANOID_SSPG_ALPHA = 0.1  # The authors' Humanoid setting, which the humanoid configs give both presets.
 PAPER = {
     "agent.name": "sspg",
     "agent.entropy_estimator": "gaussian",  # section 6.1: 1/2 ln det(2 pi e Sigma)
@@ -51,6 +51,8 @@ PAPER = {
     "agent.entropy_in_critic_target": True,  # eq. 15
     "agent.mask_entropy_at_termination": False,  # eq. 7 shapes every transition's reward
     "agent.num_action_samples": 1,  # N: not given in the paper's text
+    "agent.alpha": 0.2,  # fixed, as the authors' code runs it (0.1 for Humanoid)
+    "agent.tune_alpha": False,
 }
 PRESETS = {"official": OFFICIAL, "paper": PAPER}
 

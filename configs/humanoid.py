@@ -6,6 +6,6 @@ from configs import base
 def get_config(variant: str = "sspg"):
     """The config; the optional parameter is an agent (`sspg`, `sac`) or a preset (`official`, `paper`)."""
     config = base.make(env="dmc:humanoid-run", name="humanoid", variant=variant)
-    if config.agent.name == "sspg":
+    if config.variant in base.PRESETS:  # The fixed-alpha presets; the default learns its alpha.
         config.agent.alpha = base.HUMANOID_SSPG_ALPHA
     return config

@@ -29,13 +29,25 @@ class ConfigError(ValueError):
     """A config that cannot be trained; the message names the field and the fix."""
 
 
-def resolve_config(config) -> dict[str, Any]:
+def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any]:
     """The config as a plain dict with every default resolved and every value checked.
+
+    Args:
+      config: the run's config (ml_collections or a dict).
+      saved: the resolved config of the run this one resumes, if any: an agent field left
+        unset (None) then keeps the value that run started with, not today's default, so a
+        changed default never strands a run (a field set explicitly still has to match).
 
     Raises:
       ConfigError: naming the field and the fix.
     """
     cfg = config.to_dict() if hasattr(config, "to_dict") else dict(config)
+    cfg["agent"] = dict(cfg["agent"])
+    if saved is not None and isinstance(saved.get("agent"), dict):
+        if saved["agent"].get("name") == cfg["agent"].get("name"):
+            for key, value in cfg["agent"].items():
+                if value is None and saved["agent"].get(key) is not None:
+                    cfg["agent"][key] = saved["agent"][key]
     try:
         cfg["agent"] = registry.to_dict(registry.resolve(cfg["agent"]))
     except AgentConfigError as error:
@@ -153,6 +165,13 @@ def write_config_json(workdir: str, cfg: dict[str, Any]) -> None:
         f.flush()
         os.fsync(f.fileno())
     os.replace(path + ".tmp", path)
+
+
+def kept_from_saved(config, cfg: dict[str, Any]) -> list[str]:
+    """The agent fields where `cfg` (resolved with a saved run) keeps a value other than today's default."""
+    values = config.to_dict() if hasattr(config, "to_dict") else dict(config)
+    fresh = resolve_config({**values, "workdir": cfg["workdir"]})
+    return [f"agent.{k}={v!r}" for k, v in sorted(cfg["agent"].items()) if fresh["agent"].get(k) != v]
 
 
 def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:

@@ -56,6 +56,10 @@ class Run:
         self.lock.release()
 
 
+def _as_dict(config) -> dict[str, Any]:
+    return config.to_dict() if hasattr(config, "to_dict") else dict(config)
+
+
 def setup(config) -> Run:
     """Checks the config, locks the workdir, builds environments and agent, restores the latest checkpoint.
 
@@ -76,16 +80,24 @@ def setup(config) -> Run:
         with contextlib.suppress(FileNotFoundError):
             os.remove(os.path.join(workdir, STOP_FILE))  # A stop request of an earlier run.
         saved = resolve.read_config_json(workdir, warn=print)
-        if saved is not None:
-            resolve.check_same_run(saved, cfg, workdir)
         latest = None
         if checkpoints.list_checkpoints(ckpt_dir) or os.path.lexists(os.path.join(ckpt_dir, checkpoints.LATEST)):
             # On the CPU: RNG states and replay must be host tensors; modules copy to their device.
             latest = checkpoints.load(ckpt_dir, map_location="cpu")
+        previous = saved if saved is not None else (checkpoints.saved_config(latest) if latest else None)
+        if previous is not None:  # Unset agent fields keep the run's own values (a default may have changed).
+            cfg = resolve.resolve_config({**_as_dict(config), "workdir": workdir}, saved=previous)
+        if saved is not None:
+            resolve.check_same_run(saved, cfg, workdir)
+        if latest is not None:
             try:
                 resolve.check_same_run(checkpoints.saved_config(latest), cfg, latest["path"])
             except ConfigError as error:
                 raise checkpoints.CheckpointError(str(error)) from None
+        if previous is not None:
+            kept = resolve.kept_from_saved(config, cfg)
+            if kept:
+                print(f"Resuming with the run's own {', '.join(kept)} (today's defaults differ).", flush=True)
         if cfg["video_every"]:
             try:  # Before any environment imports MuJoCo's GL, and before any training.
                 rendering.probe_backend()

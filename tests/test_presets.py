@@ -49,8 +49,17 @@ PAPER = {
     "agent.entropy_in_critic_target": True,  # eq. 15
     "agent.mask_entropy_at_termination": False,  # eq. 7
     "agent.num_action_samples": 1,
+    "agent.alpha": 0.2,  # the authors' fixed temperature: the paper gives none of its own
+    "agent.tune_alpha": False,
 }
-DEFAULT_SSPG = {"agent.entropy_estimator": "sample", "agent.actor_gradient": "reparameterized", "agent.alpha": 0.2}
+# Ours: alpha learned from SAC's initial value toward -|A|, on every task (Humanoid included).
+DEFAULT_SSPG = {
+    "agent.entropy_estimator": "sample",
+    "agent.actor_gradient": "reparameterized",
+    "agent.alpha": 1.0,
+    "agent.tune_alpha": True,
+    "agent.target_entropy": None,
+}
 TASKS = ["walker", "cheetah", "humanoid", "hopper", "walker2d", "halfcheetah", "ant", "humanoid_gym"]
 HUMANOIDS = ("humanoid", "humanoid_gym")
 
@@ -75,7 +84,7 @@ CASES += [(task, "sspg", DEFAULT_SSPG) for task in TASKS]
 def test_each_preset_resolves_to_its_source(tmp_path, task, variant, expected):
     cfg = _resolved(task, variant, tmp_path)
     for field, value in expected.items():
-        if field == "agent.alpha" and task in HUMANOIDS:
+        if field == "agent.alpha" and task in HUMANOIDS and variant != "sspg":
             value = 0.1  # The authors' Humanoid setting.
         assert _get(cfg, field) == value, f"{task}:{variant} {field}"
     assert cfg["variant"] == ("" if variant == "sspg" else variant)

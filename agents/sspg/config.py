@@ -26,9 +26,15 @@ class SSPGConfig(ActorCriticConfig):
         squashed policy's entropy is not, so `alpha * H(s')` drives log-std to its bound
         (RESULTS.md); hence the default.
       mask_entropy_at_termination: drop `alpha H(s')` at terminal `s'` (authors': False).
-
-    `alpha` is fixed at 0.2 as the authors' (0.1 for their Humanoid).
+      alpha, tune_alpha: learned by default, from 1.0 toward `target_entropy` (-|A|) as our
+        SAC, on the entropy that shapes the reward, `H(.|s')` as `entropy_estimator` computes
+        it (ours: the authors fix alpha at 0.2, 0.1 for Humanoid, a temperature made for Gym's
+        reward scale, under which SSPG stayed near-uniform on half of DMC-100k; RESULTS.md).
+        `:paper` and `:official` pin the authors' fixed alpha.
     """
+
+    alpha: float = 1.0
+    tune_alpha: bool = True
 
     num_action_samples: int = 1
     entropy_in_critic_target: bool = True
