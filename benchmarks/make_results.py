@@ -141,8 +141,10 @@ def _fidelity(root: str) -> list[str]:
         "updates from the 257th transition): `sspg:official` (`--config=...:official`, the authors' code: "
         "closed-form entropy, their `-log_pi * Q.detach()` actor with `log(1 - tanh^2 + 1e-6)`, log-std "
         "clamped to [-20, 2]); `sspg:paper` (closed-form entropy, reparameterised eq. 14, eq. 15); `sspg` (our "
-        "default: the sample entropy of the tanh policy); `sspg:tanh-gaussian` (the default with the closed-form "
-        "entropy and log-std squashed by tanh into [-5, 2], the `log_std_bound` switch). 3 seeds each; "
+        "default then: the sample entropy of the tanh policy); `sspg:tanh-gaussian` (the default with the "
+        "closed-form entropy and log-std squashed by tanh into [-5, 2], the `log_std_bound` switch). All four "
+        "with alpha fixed at 0.2, as every SSPG was then (the default has learned alpha since; DMC-100k above). "
+        "3 seeds each; "
         "deterministic evaluation (`tanh(mu)`, 5 episodes) on a separate environment, beside the paper's own "
         "metric, the return of the last training episode. Log-std is the batch mean at the end and the fraction "
         "of dimensions at the upper bound 2. Regenerate: `bash benchmarks/run_fidelity.sh` (a finished seed is "
@@ -171,23 +173,28 @@ def _dmc100k() -> list[str]:
     """The DMC-100k table, from the sweeps' logs: how far the campaign is, and eval/table.py's page."""
     from launch.sweep_grid import expand, finished, load_python_file
 
-    heading = "## DMC-100k: SSPG against SAC, and the authors' SSPG (6 tasks x 5 seeds, 100k steps)\n"
+    heading = (
+        "## DMC-100k: SSPG against SAC, each with a learned and a fixed temperature, and the authors' SSPG "
+        "(6 tasks x 5 seeds, 100k steps)\n"
+    )
     protocol = (
-        "The state-based DMC-100k protocol: `sweeps/dmc100k.py` (SSPG and SAC with their shipped defaults, "
-        "no per-task tuning, seeds 0-4 trained as one group per cell in bfloat16) and "
-        "`sweeps/dmc100k_official.py` (`sspg:official`, the authors' exact settings, float32, on cartpole-swingup "
-        "and walker-walk). SSPG's temperature is fixed at alpha 0.2, the paper's and the authors' default "
-        "(`agent.tune_alpha` is off); SAC learns its alpha toward the target entropy. "
+        "The state-based DMC-100k protocol: `sweeps/dmc100k.py`, four arms with no per-task tuning, seeds 0-4 "
+        "trained as one group per cell in bfloat16: `sspg` (the default: alpha learned from 1.0 toward -|A| on "
+        "`H(.|s')`), `sspg-fixed` (alpha fixed at 0.2, the paper's and the authors' setting; these are the first "
+        "round's `sspg` cells, run when the default was fixed, relabelled), `sac` (alpha learned from 1.0 toward "
+        "-|A|, as shipped) and `sac-fixed` (SAC with alpha fixed at 0.2); and `sweeps/dmc100k_official.py` "
+        "(`sspg:official`, the authors' exact settings, float32, on cartpole-swingup and walker-walk). "
         "Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate "
         "environment. Intervals are 95% stratified-bootstrap intervals over seeds (rliable); the difference "
-        "column is each agent's mean minus SAC's with a 95% percentile-bootstrap interval, seeds resampled "
-        "within each agent (with 5 seeds such intervals are narrower than they should be: read them as a "
+        "column is each arm's mean minus SAC's with a 95% percentile-bootstrap interval, seeds resampled "
+        "within each arm (with 5 seeds such intervals are narrower than they should be: read them as a "
         "guide). Published SAC figures are CURL's Table 1, pytorch_sac's CSV and TD-MPC2's SAC baseline CSVs "
         "(`benchmarks/dmc100k_reference.json`, from the anchors); the reading under the table says where our "
         "SAC stands against them, since a win over a weaker SAC than the published one says less. Run: "
         "`python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k` and "
         "`python launch/sweep.py --sweep=sweeps/dmc100k_official.py --dir=benchmarks/results/dmc100k_official` "
-        f"(finished cells are skipped); regenerate the table and figure: `{DMC100K_TABLE}`.\n"
+        f"(finished cells are skipped); regenerate the table and figure: `{DMC100K_TABLE}`, and this page "
+        "(the temperature study's table below included): `python benchmarks/make_results.py`.\n"
     )
     cells = [
         cell
@@ -198,7 +205,7 @@ def _dmc100k() -> list[str]:
         )
     ]
     finished_cells = sum(finished(cell) is not None for cell in cells)
-    status = f"Cells finished: {finished_cells} of {len(cells)} (a cell is one task x agent x 5 seeds).\n"
+    status = f"Cells finished: {finished_cells} of {len(cells)} (a cell is one task x arm x 5 seeds).\n"
     dirs = [os.path.join(RESULTS, n) for n in DMC100K if os.path.isdir(os.path.join(RESULTS, n))]
     out = os.path.join(RESULTS, "dmc100k", "results")
     rel = [os.path.relpath(d, ROOT) for d in (*dirs, out)]  # The page records its command: no machine's paths.
@@ -211,14 +218,29 @@ def _dmc100k() -> list[str]:
         page = f.read().split("-->", 1)[-1].strip()
     page = page.replace("### ", "#### ")
     figure = "![DMC-100k curves](benchmarks/results/dmc100k/results.png)\n"
-    return [heading, protocol, status, page + "\n", figure, _dmc100k_learners(dirs)]
+    return [heading, protocol, status, page + "\n", figure, _temperature(dirs), _dmc100k_learners(dirs)]
+
+
+def _temperature(dirs: list[str], step: int = 100_000) -> str:
+    """The 2x2 temperature study's table and reading (`benchmarks/temperature_study.py`)."""
+    from benchmarks.temperature_study import study
+    from eval.plot import find_runs, load_groups
+
+    return (
+        "### The temperature study: is SSPG ahead of SAC with the same kind of temperature?\n\n"
+        "Each column is a difference of mean returns at 100k steps with its 95% bootstrap interval (seeds "
+        "resampled within each arm); the last row divides returns by 1000, the most a DMC episode scores, "
+        "and averages over tasks. (c) is the gain of the learned temperature over the fixed one, against "
+        "round 2's gap (sac minus sspg-fixed): the share of that gap it closes, where there was one.\n\n"
+        + study(load_groups(find_runs(dirs)), step)
+    )
 
 
 def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
     """What each agent's learner reports at `step` (train.csv), beside the entropy of a uniform policy.
 
     A policy whose entropy stays at the uniform maximum (A x log 2 on [-1, 1]^A) has not left random
-    actions: with SSPG's fixed alpha, `alpha * H` per step is then of the order of a DMC step's reward.
+    actions: with a fixed alpha of 0.2, `alpha * H` per step is then of the order of a DMC step's reward.
     """
     import math
 
@@ -231,27 +253,34 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
 
     rows: dict[tuple[str, str], list[dict]] = {}
     gaussian = set()  # Agents whose reported entropy is the pre-tanh Gaussian's, which A log 2 does not bound.
+    targets: dict[tuple[str, str], float | None] = {}  # A tuned alpha's target entropy (None: -|A|).
     for run in find_runs(dirs):
         config = read_config_json(run)
         _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
         last = [r for r in train if int(float(r["step"])) <= step]
         # A seed that reached `step`: its last episode (1000 steps in DMC) ends within 1000 of it.
         if config and last and int(float(last[-1]["step"])) >= step - 1000:
-            rows.setdefault((config["env"], agent_label(config)), []).append(last[-1])
+            key = (config["env"], agent_label(config))
+            rows.setdefault(key, []).append(last[-1])
             if config["agent"].get("entropy_estimator") == "gaussian":
                 gaussian.add(agent_label(config))
+            if config["agent"].get("tune_alpha"):
+                targets[key] = config["agent"].get("target_entropy")
     if not rows:
         return ""
     lines = [
         f"What the learners report at the last training episode before {step} steps (train.csv, mean over "
         "seeds); the uniform policy's entropy on [-1, 1]^A is A log 2; `log-std at bound` is the share of "
-        "pre-tanh log-std entries at their upper clamp, `max abs mu` the largest pre-tanh mean:\n",
-        "| task | agent | seeds | alpha | entropy | uniform entropy | below uniform | log-std at bound | "
-        "max abs mu | Q |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "pre-tanh log-std entries at their upper clamp, `max abs mu` the largest pre-tanh mean; `target` is "
+        "the entropy a learned alpha is tuned toward (-|A| unless set; `-` for a fixed alpha), and `above "
+        "target` the entropy minus it (SSPG's is `H(.|s')`, SAC's the current state's):\n",
+        "| task | agent | seeds | alpha | entropy | target | above target | uniform entropy | below uniform | "
+        "log-std at bound | max abs mu | Q |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     near_uniform = []
-    uniforms = {env: environments.make(env, seed=0).action_spec().shape[0] * math.log(2) for env, _ in rows}
+    dims = {env: environments.make(env, seed=0).action_spec().shape[0] for env, _ in rows}
+    uniforms = {env: a * math.log(2) for env, a in dims.items()}
 
     def mean(seeds: list[dict], key: str) -> float:
         values = [float(r[key]) for r in seeds if r.get(key) not in (None, "")]
@@ -269,9 +298,14 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
             "-" if math.isnan(v) else f"{v:{f}}"
             for v, f in ((mean(seeds, "log_std_at_max"), ".2f"), (mean(seeds, "mu_abs_max"), ".3g"))
         )
+        target, above = "-", "-"
+        if (env, agent) in targets:
+            goal = targets[env, agent]
+            goal = -dims[env] if goal is None else goal
+            target, above = f"{goal:g}", f"{entropy - goal:+.2f}"
         lines.append(
-            f"| {env} | {agent} | {len(seeds)} | {mean(seeds, 'alpha'):.3g} | {entropy:.2f} | {uniform:.2f} | "
-            f"{below} | {extra} | {mean(seeds, 'q'):.1f} |"
+            f"| {env} | {agent} | {len(seeds)} | {mean(seeds, 'alpha'):.3g} | {entropy:.2f} | {target} | {above} | "
+            f"{uniform:.2f} | {below} | {extra} | {mean(seeds, 'q'):.1f} |"
         )
     where = "; ".join(near_uniform) or "none"
     lines.append(
@@ -334,8 +368,9 @@ def main() -> None:
     parts += _learning(
         "learn",
         "## Does it learn?",
-        "SSPG with its defaults (the sample entropy of the tanh policy, eq. 15, reparameterised eq. 14, N = 1, "
-        "fixed alpha 0.2) and SAC (learned alpha), 3 seeds each, deterministic evaluation (`tanh(mu)`, "
+        "SSPG with its defaults at the time (the sample entropy of the tanh policy, eq. 15, reparameterised "
+        "eq. 14, N = 1, alpha fixed at 0.2; the default now learns alpha) and SAC (learned alpha), 3 seeds "
+        "each, deterministic evaluation (`tanh(mu)`, "
         "5 episodes) on a separate environment. Both use lr 1e-3 for actor and critic; all else is the "
         "default. Regenerate: `bash benchmarks/run_learning.sh` (or one group: "
         "`bash benchmarks/run_learning.sh sspg` took 22 minutes on 2 cores), then this script. "

@@ -18,6 +18,7 @@ from collections import defaultdict
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from configs.base import PRESETS  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
 from launch.resolve import CONFIG_JSON, read_config_json  # noqa: E402
 
@@ -44,9 +45,12 @@ def find_runs(paths: list[str]) -> list[str]:
 
 
 def agent_label(config: dict) -> str:
-    """`sspg`, `sac`, or `sspg:official` for a run with a variant label (a preset, or the user's)."""
+    """`sspg` or `sac` for an agent's defaults, `sspg:official` for a preset, else the run's variant label
+    (a sweep arm's name, e.g. `sac-fixed`, or `--config.variant=my-ablation`)."""
     variant = config.get("variant") or ""
-    return config["agent"]["name"] + (f":{variant}" if variant else "")
+    if not variant:
+        return config["agent"]["name"]
+    return f"{config['agent']['name']}:{variant}" if variant in PRESETS else variant
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:

@@ -174,17 +174,26 @@ def kept_from_saved(config, cfg: dict[str, Any]) -> list[str]:
     return [f"agent.{k}={v!r}" for k, v in sorted(cfg["agent"].items()) if fresh["agent"].get(k) != v]
 
 
-def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:
-    """Refuses to continue `saved`'s run with `cfg` if they differ beyond `RESUMABLE_CHANGES`."""
+def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
+    """The first field (dotted) where two resolved configs differ beyond `RESUMABLE_CHANGES`, as
+    `key: <saved> there, <cfg> now`; None when they are the same run."""
     saved, cfg = flatten(saved), flatten(cfg)
     for key in sorted(set(saved) | set(cfg)):
         if key in RESUMABLE_CHANGES or key == "workdir":
             continue
         if saved.get(key) != cfg.get(key):
-            raise ConfigError(
-                f"{where} holds another run's config ({key}: {saved.get(key)!r} there, {cfg.get(key)!r} now); "
-                "choose another --config.workdir, or delete that one to start over."
-            )
+            return f"{key}: {saved.get(key)!r} there, {cfg.get(key)!r} now"
+    return None
+
+
+def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:
+    """Refuses to continue `saved`'s run with `cfg` if they differ beyond `RESUMABLE_CHANGES`."""
+    difference = first_difference(saved, cfg)
+    if difference:
+        raise ConfigError(
+            f"{where} holds another run's config ({difference}); "
+            "choose another --config.workdir, or delete that one to start over."
+        )
 
 
 def flatten(cfg: dict[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -2,7 +2,7 @@
 
 With no `--ray_address` a local Ray starts inside this process (nothing to set up);
 with `--ray_address=auto` or `ray://host:port` the cells go to an existing cluster.
-Each cell (env x agent x seed, see `launch/sweep_grid.py`) is a Ray task with its own
+Each cell (env x arm x seed, see `launch/sweep_grid.py`) is a Ray task with its own
 CPUs (`threads` of its config, 1 if unset) and `--gpus_per_cell`. Rerunning the same
 command resumes unfinished cells from their checkpoints and skips finished ones. A
 failing cell is retried `--max_retries` times, then reported with its log; the
@@ -27,7 +27,7 @@ from ml_collections import config_flags  # noqa: E402
 from launch.flag_errors import parser_for  # noqa: E402
 
 _SWEEP = config_flags.DEFINE_config_file("sweep", None, "A sweep file, e.g. sweeps/dmc100k.py.")
-_DIR = flags.DEFINE_string("dir", None, "Where the cells' workdirs go: <dir>/<env>/<agent>/seed<k>.")
+_DIR = flags.DEFINE_string("dir", None, "Where the cells' workdirs go: <dir>/<env>/<arm>/seed<k>.")
 _ADDRESS = flags.DEFINE_string("ray_address", "", "Empty: a local Ray; 'auto' or 'ray://host:port': a cluster.")
 _CONCURRENT = flags.DEFINE_integer("max_concurrent", 0, "Cells at a time; 0: what the CPUs hold at threads each.")
 _RETRIES = flags.DEFINE_integer("max_retries", 2, "Retries of a failing cell before it is reported.")
@@ -61,6 +61,7 @@ def main(argv) -> int:
     try:
         cells = sweep_grid.expand(_SWEEP.value, directory)
         sweep_grid.claim(directory, _SWEEP.value)
+        sweep_grid.check_existing(cells)
     except sweep_grid.SweepError as error:
         return _fail(str(error))
     todo = [c for c in cells if sweep_grid.finished(c) is None]

@@ -5,17 +5,23 @@ file, so `--sweep.seeds=...` overrides a field):
 
     base       a config file, e.g. "configs/smoke.py" (relative to the project's root)
     envs       task names, e.g. ["dmc:walker-walk", "dmc:cheetah-run"]
-    agents     config parameters: agents or presets, e.g. ["sspg", "sac", "official"]
+    agents     the arms to run: names of `arms`, or config parameters (agents or presets,
+               e.g. "sspg", "sac", "official"), each an arm of itself; default: every arm
     seeds      e.g. [0, 1, 2, 3, 4]
     overrides  config fields for every cell, nested as the config: {"num_steps": 100_000, "agent": {"actor_lr": 1e-3}}
+    arms       (optional) named arms, each a config parameter and its own overrides, applied
+               after the sweep's: {"sac-fixed": {"config": "sac", "overrides": {"agent": {"tune_alpha": False}}}}
     seeds_per_cell  (optional, default 1) seeds trained together as one group, one process
                (`num_seeds`, seeds as a batch axis): 5 makes seeds (0, ..., 4) one cell
 
-A cell is one (env, agent, seed group): a training run in `<dir>/<env>/<agent>/seed<k>/`
-with the usual layout, or for a group of seeds `<dir>/<env>/<agent>/seeds<a>-<b>/`
-holding `seed<k>/` per seed. `<dir>/sweep.json` records the sweep's base, overrides
+A cell is one (env, arm, seed group): a training run in `<dir>/<env>/<arm>/seed<k>/`
+with the usual layout, or for a group of seeds `<dir>/<env>/<arm>/seeds<a>-<b>/`
+holding `seed<k>/` per seed. A named arm's cells carry its name as their `variant`, the
+label tables and plots give them. `<dir>/sweep.json` records the sweep's base, overrides
 and seeds_per_cell; a `--dir` holding a sweep with others is refused, while a changed
-grid (envs, agents, seeds) adds cells and leaves the finished ones alone.
+grid (envs, arms, seeds) adds cells and leaves the finished ones alone. A cell folder
+whose saved config is not its arm's (an arm redefined after it ran) is refused by
+`check_existing`, so a table never shows a run under another arm's name.
 """
 
 from __future__ import annotations
@@ -27,12 +33,15 @@ import os
 import tempfile
 from typing import Any
 
+from agents import registry
 from agents.config import AgentConfigError
 from configs import base
-from launch.resolve import ConfigError, flatten, resolve_config
+from launch.resolve import CONFIG_JSON, ConfigError, first_difference, flatten, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell")
+FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell", "arms")
+REQUIRED = ("base", "envs", "seeds")
+ARM_FIELDS = ("config", "overrides")
 CELL_FILE = "cell.json"  # Written by a cell that ran to its num_steps.
 SWEEP_FILE = "sweep.json"
 
@@ -46,7 +55,7 @@ class Cell:
     """One training run of a sweep."""
 
     env: str
-    agent: str
+    agent: str  # The arm's name.
     seeds: tuple[int, ...]  # One, or a group trained together.
     workdir: str
     config: dict[str, Any]  # The cell's config, before resolution (what `launch.train.train` takes).
@@ -86,15 +95,22 @@ def expand(sweep, directory: str) -> list[Cell]:
     """
     values = sweep.to_dict() if hasattr(sweep, "to_dict") else dict(sweep)
     unknown = sorted(set(values) - set(FIELDS))
-    missing = [f for f in FIELDS[:4] if f not in values]
+    missing = [f for f in REQUIRED if f not in values]
+    if not unknown and not missing and "agents" not in values and not values.get("arms"):
+        missing = ["agents"]
     if unknown or missing:
         what = f"unknown field '{unknown[0]}'" if unknown else f"no '{missing[0]}'"
         raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
     module = load_python_file(values["base"], "config file for the sweep's base", "base='configs/walker.py'")
     overrides = flatten(values.get("overrides") or {})
+    arms = _arms(values.get("arms"))
+    if "agents" not in values:
+        values["agents"] = list(arms)
     for key in ("envs", "agents", "seeds"):
         if not values[key] or not isinstance(values[key], (list, tuple)):
             raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
+    if len(set(values["agents"])) != len(values["agents"]):
+        raise SweepError(f"sweep.agents holds duplicates: {list(values['agents'])}.")
     if len(set(values["seeds"])) != len(values["seeds"]):
         raise SweepError(f"sweep.seeds holds duplicates: {list(values['seeds'])}.")
     per = values.get("seeds_per_cell", 1)
@@ -110,28 +126,98 @@ def expand(sweep, directory: str) -> list[Cell]:
                 for group in groups:
                     which = f"seed{group[0]}" if len(group) == 1 else f"seeds{group[0]}-{group[-1]}"
                     workdir = os.path.join(directory, env.replace(":", "_"), str(agent), which)
-                    config = _cell_config(module, agent, overrides, env, group, workdir)
+                    config = _cell_config(module, str(agent), arms, overrides, env, group, workdir)
                     if group == groups[0]:  # Seeds change no field's validity: check one.
                         _check(config, os.path.join(scratch, "run"), f"{env} {agent}")
                     cells.append(Cell(env, str(agent), group, workdir, config))
     return cells
 
 
-def _cell_config(module, agent: str, overrides: dict, env: str, seeds: tuple, workdir: str) -> dict[str, Any]:
+@dataclasses.dataclass(frozen=True)
+class Arm:
+    """A named arm: a config parameter (an agent or a preset) and overrides applied after the sweep's."""
+
+    config: str
+    overrides: dict[str, Any]
+
+
+def _arms(raw) -> dict[str, Arm]:
+    """The sweep's named arms, each checked for its shape (its overrides are checked with the cells)."""
+    if raw is None:
+        return {}
+    raw = raw.to_dict() if hasattr(raw, "to_dict") else raw
+    if not isinstance(raw, dict):
+        raise SweepError(f"sweep.arms must be a dict of name to {{'config': ..., 'overrides': ...}}, got {raw!r}.")
+    arms = {}
+    for name, arm in raw.items():
+        if not isinstance(name, str) or not name or name != os.path.basename(name) or name.startswith("."):
+            raise SweepError(f"sweep arm name {name!r} must be a plain folder name, e.g. 'sac-fixed'.")
+        if name in base.PRESETS or name in registry.AGENTS:
+            raise SweepError(f"sweep arm {name!r} has an agent's or preset's own name: call it e.g. '{name}-mine'.")
+        if not isinstance(arm, dict) or "config" not in arm or set(arm) - set(ARM_FIELDS):
+            raise SweepError(
+                f"sweep arm {name!r} must be {{'config': <agent or preset>, 'overrides': {{...}}}}, got {arm!r}."
+            )
+        overrides = arm.get("overrides") or {}
+        if not isinstance(overrides, dict):
+            raise SweepError(f"sweep arm {name!r}: overrides must be a dict of config fields, got {overrides!r}.")
+        arms[name] = Arm(str(arm["config"]), flatten(overrides))
+    return arms
+
+
+def _cell_config(
+    module, arm: str, arms: dict[str, Arm], overrides: dict, env: str, seeds: tuple, workdir: str
+) -> dict[str, Any]:
+    named = arms.get(arm)
+    parameter = named.config if named else arm
     try:
-        config = module.get_config(agent)
+        config = module.get_config(parameter)
     except (AgentConfigError, ValueError) as error:
-        raise SweepError(f"sweep agent {agent!r}: {error}") from None
+        where = f"sweep arm {arm!r} (config {parameter!r})" if named else f"sweep agent {arm!r}"
+        raise SweepError(f"{where}: {error}") from None
+    _apply(config, overrides, "sweep override")
+    if named:
+        _apply(config, named.overrides, f"sweep arm {arm!r}: override")
+        config.variant = arm  # The arm's name is its label in tables and plots.
+    config.env, config.seed, config.workdir, config.progress = env, seeds[0], workdir, False
+    config.seeds = seeds if len(seeds) > 1 else None
+    return config.to_dict()
+
+
+def _apply(config, overrides: dict[str, Any], what: str) -> None:
     for key, value in overrides.items():
         try:
             base.apply(config, {key: value})  # The config is locked: a field it lacks raises.
         except (KeyError, AttributeError):
-            raise SweepError(f"sweep override {key!r} is not a config field (see configs/base.py).") from None
+            raise SweepError(f"{what} {key!r} is not a config field (see configs/base.py).") from None
         except (TypeError, ValueError) as error:
-            raise SweepError(f"sweep override {key}={value!r}: {error}") from None
-    config.env, config.seed, config.workdir, config.progress = env, seeds[0], workdir, False
-    config.seeds = seeds if len(seeds) > 1 else None
-    return config.to_dict()
+            raise SweepError(f"{what} {key}={value!r}: {error}") from None
+
+
+def check_existing(cells: list[Cell]) -> None:
+    """Refuses a cell folder that holds a run of another config than its cell's (an arm redefined since).
+
+    Raises:
+      SweepError: naming the cell, the first differing field and the fix.
+    """
+    for cell in cells:
+        path = os.path.join(cell.workdir, CONFIG_JSON)
+        try:
+            with open(path) as f:
+                saved = json.load(f)
+        except (OSError, ValueError):
+            continue  # No run yet, or one the run itself reports on.
+        if not isinstance(saved, dict):
+            continue
+        try:
+            difference = first_difference(saved, resolve_config(cell.config))
+        except ConfigError:
+            continue  # A config the cell's own run will refuse, in its log.
+        if difference:
+            raise SweepError(
+                f"cell {cell.name}: {cell.workdir} holds a run of another config ({difference}); was the arm "
+                "changed after it ran? Give the changed arm a new name, or delete that folder to rerun it."
+            )
 
 
 def _check(config: dict[str, Any], scratch_workdir: str, where: str) -> None:

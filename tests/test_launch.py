@@ -144,6 +144,22 @@ def test_rerun_with_more_steps_resumes(tmp_path):
     assert steps == [200, 400]
 
 
+def test_a_run_of_an_earlier_default_resumes_with_its_own_values_and_a_set_field_must_match(tmp_path, capsys):
+    """A workdir of SSPG's old default (alpha 0.2 fixed) resumes with it, not with today's learned alpha."""
+    train(smoke_config(tmp_path, num_steps=200, **{"agent.alpha": 0.2, "agent.tune_alpha": False}))
+    capsys.readouterr()
+    summary = train(smoke_config(tmp_path, num_steps=400))  # Today's default learns alpha from 1.0.
+    out = capsys.readouterr().out
+    assert summary["steps"] == 400
+    assert "Resuming with the run's own agent.alpha=0.2, agent.tune_alpha=False" in out
+    saved = json.load(open(os.path.join(summary["workdir"], "config.json")))["agent"]
+    assert (saved["alpha"], saved["tune_alpha"]) == (0.2, False)
+    alphas = [float(r["alpha"]) for r in _rows(os.path.join(summary["workdir"], "metrics", "train.csv")) if r["alpha"]]
+    assert alphas and all(a == pytest.approx(0.2) for a in alphas)
+    with pytest.raises(ConfigError, match="agent.tune_alpha: False there, True now"):
+        train(smoke_config(tmp_path, num_steps=600, **{"agent.tune_alpha": True}))
+
+
 def test_a_relative_workdir_resumes_from_a_relative_checkpoint(tmp_path, monkeypatch, capsys):
     # A sweep's logs are committed: they must not name the machine's absolute paths.
     monkeypatch.chdir(tmp_path)

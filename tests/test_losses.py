@@ -202,7 +202,7 @@ def _batch(terminal_all=False):
 def test_sspg_actor_uses_the_entropy_of_the_next_state():
     # With a zero last critic layer and no critic learning, Q has no gradient: the policy's
     # whole gradient is -alpha * grad mean H(.|s'), at the *next* states of the batch.
-    learner = _learner(SSPGLearner, frozen_critic=True, entropy_estimator="gaussian")
+    learner = _learner(SSPGLearner, frozen_critic=True, entropy_estimator="gaussian", alpha=ALPHA)
     with torch.no_grad():
         learner.critic.net.weights[-1].zero_()
     batch = _batch()
@@ -218,7 +218,7 @@ def test_sspg_actor_uses_the_entropy_of_the_next_state():
 def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
     # As above, with the default estimator: the policy's whole gradient is that of
     # -alpha * mean_B[-(1/N) sum_i log pi(a_i|s')], with the same noise as the update.
-    learner = _learner(SSPGLearner, frozen_critic=True, num_action_samples=3)
+    learner = _learner(SSPGLearner, frozen_critic=True, num_action_samples=3, alpha=ALPHA)
     assert learner.config.entropy_estimator == "sample"
     with torch.no_grad():
         learner.critic.net.weights[-1].zero_()
@@ -234,6 +234,25 @@ def test_sspg_sample_entropy_is_that_of_the_squashed_policy_at_the_next_state():
         torch.testing.assert_close(p.grad, e, rtol=1e-5, atol=1e-7)
     # It reaches the mean head too (through a = tanh(mu + sigma eps)), unlike the closed form.
     assert learner.policy.net.weights[-1].grad[..., :2].abs().sum() > 0
+
+
+def test_sspg_learns_alpha_by_default_on_the_entropy_of_the_next_state():
+    # J(alpha) = log alpha * mean_B[H(.|s') - target]: its gradient in log alpha is that mean, with the
+    # entropy the reward is shaped with (here the closed form, to compute it by hand), not the state's.
+    learner = _learner(SSPGLearner, entropy_estimator="gaussian", target_entropy=-1.5)
+    assert learner.tune_alpha and learner.alpha.item() == 1.0  # The default: learned, from SAC's 1.0.
+    batch = _batch()
+    reference = TanhGaussianPolicy(4, 2, (16, 16))
+    reference.load_state_dict(learner.policy.state_dict())
+    with torch.no_grad():
+        next_entropy = gaussian_entropy(reference.distribution(batch.next_obs)[1])
+        here_entropy = gaussian_entropy(reference.distribution(batch.obs)[1])
+    metrics = learner.update(batch)
+    expected = (next_entropy - (-1.5)).mean().reshape(1)
+    torch.testing.assert_close(learner.log_alpha.grad, expected)
+    assert not torch.allclose(learner.log_alpha.grad, (here_entropy + 1.5).mean().reshape(1))
+    assert metrics["alpha"].item() == 1.0  # The update used the alpha it started with ...
+    assert learner.alpha.item() < 1.0  # ... and the entropy above its target lowered it.
 
 
 def test_sspg_entropy_mask_reaches_the_actor():

@@ -9,10 +9,12 @@ from benchmarks.make_results import _dmc100k_learners
 TRAIN = "step,episode,episode_return,alpha,entropy,q,log_std_at_max,mu_abs_max\n"
 
 
-def _run(root, agent, seed, rows, variant="", estimator=None):
+def _run(root, agent, seed, rows, variant="", estimator=None, tuned=False):
     run = root / f"{agent}{variant}" / f"seed{seed}"
     os.makedirs(run / "metrics")
     agent_config = {"name": agent, **({"entropy_estimator": estimator} if estimator else {})}
+    if tuned:
+        agent_config.update(tune_alpha=True, target_entropy=None)
     config = {"env": "dmc:cartpole-swingup", "agent": agent_config, "variant": variant, "seed": seed}
     (run / "config.json").write_text(json.dumps(config))
     (run / "metrics" / "eval.csv").write_text("step,eval_return_mean\n100000,1.0\n")
@@ -25,18 +27,18 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
     _run(tmp_path, "sspg", 0, [(99000, 99, 1, 0.2, 0.1, 5.0, 0, 1), (100000, 100, 1, 0.2, 0.68, 27.0, 0, 2)])
     _run(tmp_path, "sspg", 1, [(100000, 100, 1, 0.2, 0.68, 29.0, 0.5, 4), (101000, 101, 1, 0.2, -3.0, 99.0, 1, 9)])
     # sac: a seed short of the budget (its last episode ends at 50000) is left out.
-    _run(tmp_path, "sac", 0, [(100000, 100, 1, 0.01, -1.0, 60.0, 0, 0.5)])
-    _run(tmp_path, "sac", 1, [(50000, 50, 1, 0.05, 0.0, 30.0, 0, 0.5)])
+    _run(tmp_path, "sac", 0, [(100000, 100, 1, 0.01, -1.0, 60.0, 0, 0.5)], tuned=True)
+    _run(tmp_path, "sac", 1, [(50000, 50, 1, 0.05, 0.0, 30.0, 0, 0.5)], tuned=True)
     # The authors' preset reports the pre-tanh Gaussian's entropy: 3.4 is above A log 2 and means nothing against it.
     _run(tmp_path, "sspg", 0, [(100000, 100, 1, 0.2, 3.4, 5.0, 1.0, 800)], "official", "gaussian")
     text = _dmc100k_learners([str(tmp_path)])
-    sspg = f"| dmc:cartpole-swingup | sspg | 2 | 0.2 | 0.68 | {uniform:.2f} | {uniform - 0.68:.2f} | 0.25 | 3 | 28.0 |"
-    assert sspg in text
-    assert (
-        f"| dmc:cartpole-swingup | sac | 1 | 0.01 | -1.00 | {uniform:.2f} | {uniform + 1:.2f} | 0.00 | 0.5 | 60.0 |"
-        in text
-    )
-    assert f"| dmc:cartpole-swingup | sspg:official | 1 | 0.2 | 3.40 | {uniform:.2f} | - | 1.00 | 800 | 5.0 |" in text
+    # A fixed alpha has no target; SAC's tuned one targets -|A| = -1, and its entropy -1.00 sits on it.
+    sspg = f"| dmc:cartpole-swingup | sspg | 2 | 0.2 | 0.68 | - | - | {uniform:.2f} | {uniform - 0.68:.2f} | 0.25 | 3 |"
+    assert sspg + " 28.0 |" in text
+    sac = f"| dmc:cartpole-swingup | sac | 1 | 0.01 | -1.00 | -1 | +0.00 | {uniform:.2f} | {uniform + 1:.2f} | 0.00 |"
+    assert sac + " 0.5 | 60.0 |" in text
+    official = f"| dmc:cartpole-swingup | sspg:official | 1 | 0.2 | 3.40 | - | - | {uniform:.2f} | - | 1.00 | 800 |"
+    assert official + " 5.0 |" in text
     assert f"in training: sspg on cartpole-swingup ({uniform - 0.68:.2f} nats below).\n" in text
     note = 'sspg:official reports the entropy of its pre-tanh Gaussian (`agent.entropy_estimator="gaussian"`, '
     assert text.rstrip().endswith(note + "the authors' choice), which A log 2 does not bound, so no gap is given.")

@@ -268,6 +268,17 @@ BAD_SWEEPS = [
     ({"overrides": {"agent": {"alhpa": 0.1}}}, "sweep override 'agent.alhpa' is not a config field"),
     ({"seeds": [0, 0]}, "duplicates"),
     ({"base": "configs/walkr.py"}, "configs/walkr.py is not a config file for the sweep's base"),
+    # Named arms: a misspelt field, an unknown config, a bad shape or name, an arm that is not defined.
+    (
+        {"agents": ["sac-fixed"], "arms": {"sac-fixed": {"config": "sac", "overrides": {"agent": {"tune_alph": 0}}}}},
+        "sweep arm 'sac-fixed': override 'agent.tune_alph' is not a config field",
+    ),
+    ({"agents": ["x"], "arms": {"x": {"config": "sacc"}}}, "sweep arm 'x' (config 'sacc')"),
+    ({"agents": ["x"], "arms": {"x": {"config": "sac", "overides": {}}}}, "sweep arm 'x' must be {'config'"),
+    ({"agents": ["sac"], "arms": {"sac": {"config": "sac"}}}, "has an agent's or preset's own name"),
+    ({"agents": ["a/b"], "arms": {"a/b": {"config": "sac"}}}, "must be a plain folder name"),
+    ({"agents": ["sac-fixd"], "arms": {"sac-fixed": {"config": "sac"}}}, "sweep agent 'sac-fixd'"),
+    ({"agents": ["sspg", "sspg"]}, "sweep.agents holds duplicates"),
 ]
 
 
@@ -332,3 +343,47 @@ def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_pa
     assert re.search(r"\| sspg \| 3 \|", open(str(tmp_path / "table") + ".md").read())
     again = _sweep(f"--sweep={path}", f"--dir={directory}")
     assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
+
+
+def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun_skips_them(tmp_path):
+    """`sspg` and `sspg-fixed` (alpha 0.2 fixed) of one agent: two cells, each its own config and row."""
+    directory = str(tmp_path / "out")
+    overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
+    fixed = {"agent": {"tune_alpha": False, "alpha": 0.2}}
+    arms = {"sspg-fixed": {"config": "sspg", "overrides": fixed}}
+    path = _sweep_file(tmp_path, agents=("sspg", "sspg-fixed"), arms=arms, overrides=overrides)
+    done = _sweep(f"--sweep={path}", f"--dir={directory}")
+    assert done.returncode == 0, done.stdout + done.stderr
+    cells = os.path.join(directory, "dmc_cartpole-swingup")
+    assert sorted(os.listdir(cells)) == ["sspg", "sspg-fixed"]
+    learned = json.load(open(os.path.join(cells, "sspg", "seed0", "config.json")))
+    pinned = json.load(open(os.path.join(cells, "sspg-fixed", "seed0", "config.json")))
+    assert (learned["agent"]["tune_alpha"], learned["agent"]["alpha"], learned["variant"]) == (True, 1.0, "")
+    assert (pinned["agent"]["tune_alpha"], pinned["agent"]["alpha"], pinned["variant"]) == (False, 0.2, "sspg-fixed")
+
+    def alphas(arm):
+        rows = _rows(os.path.join(cells, arm, "seed0", "metrics", "train.csv"))
+        return [float(r["alpha"]) for r in rows if r.get("alpha")]
+
+    assert alphas("sspg-fixed") and all(a == pytest.approx(0.2) for a in alphas("sspg-fixed"))
+    assert alphas("sspg")[-1] != pytest.approx(1.0)  # Learned: it has moved from its initial value.
+    table = subprocess.run(
+        [sys.executable, "eval/table.py", directory, "--out", str(tmp_path / "table")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert table.returncode == 0, table.stderr
+    page = open(str(tmp_path / "table") + ".md").read()
+    assert re.search(r"\| sspg \| 1 \|", page) and re.search(r"\| sspg-fixed \| 1 \|", page)
+    again = _sweep(f"--sweep={path}", f"--dir={directory}")
+    assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
+    # The arm redefined under the same name: its finished cell is not passed off as the new arm's.
+    arms["sspg-fixed"]["overrides"] = {"agent": {"tune_alpha": False, "alpha": 0.1}}
+    changed = _sweep(
+        f"--sweep={_sweep_file(tmp_path, 'changed.py', agents=('sspg', 'sspg-fixed'), arms=arms, overrides=overrides)}",
+        f"--dir={directory}",
+    )
+    lines = [line for line in changed.stderr.splitlines() if line.strip()]
+    assert changed.returncode == 2 and len(lines) == 1, changed.stderr
+    assert "cell dmc:cartpole-swingup sspg-fixed seed 0" in lines[0] and "agent.alpha: 0.2 there, 0.1 now" in lines[0]

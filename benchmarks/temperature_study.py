@@ -1,0 +1,128 @@
+"""The 2x2 temperature study's reading (RESULTS.md, DMC-100k): SSPG and SAC, each with a learned and a fixed alpha.
+
+Three questions, task by task and in aggregate, each answered by a difference of mean returns at one
+step budget with its 95% bootstrap interval (seeds resampled within each arm, `eval.table.mean_difference`):
+  (a) learned temperatures: `sspg - sac`;
+  (b) the same fixed temperature: `sspg-fixed - sac-fixed`;
+  (c) how much of round 2's gap (`sac - sspg-fixed`, SSPG with the authors' fixed alpha against SAC as
+      shipped) the learned temperature closes: `sspg - sspg-fixed`, and its share of that gap.
+A question whose arms are not all there yet (cells in progress) is left out and named.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eval.table import REPS, _at, mean_difference, verdict
+
+LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
+QUESTIONS = (
+    ("(a) learned alpha: sspg - sac", LEARNED),
+    ("(b) fixed alpha 0.2: sspg-fixed - sac-fixed", FIXED),
+)
+
+
+def _scores(groups, step: int) -> dict[str, dict[str, np.ndarray]]:
+    """`{env: {arm: returns at step, one per seed}}` for the study's four arms."""
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for (env, arm), seeds in groups.items():
+        if arm in (*LEARNED, *FIXED) and len(values := _at(seeds, step)):
+            out.setdefault(env, {})[arm] = values
+    return out
+
+
+def aggregate_difference(
+    pairs: list[tuple[np.ndarray, np.ndarray]], norm: float, reps: int = REPS, seed: int = 0
+) -> tuple[float, float, float]:
+    """The mean over tasks of `(mean(a) - mean(b)) / norm`, with a 95% interval resampling seeds within each task."""
+    rng = np.random.default_rng(seed)
+    draws = np.zeros(reps)
+    for a, b in pairs:
+        draws += rng.choice(a, (reps, len(a))).mean(1) - rng.choice(b, (reps, len(b))).mean(1)
+    draws /= len(pairs) * norm
+    low, high = np.percentile(draws, [2.5, 97.5])
+    point = float(np.mean([a.mean() - b.mean() for a, b in pairs]) / norm)
+    return point, float(low), float(high)
+
+
+def _diff(d: tuple[float, float, float], digits: int = 1) -> str:
+    return f"{d[0]:+.{digits}f} [{d[1]:+.{digits}f}, {d[2]:+.{digits}f}]: {verdict(d[1], d[2])}"
+
+
+def study(groups, step: int, norm: float = 1000.0) -> str:
+    """The study's table and reading at `step`, in markdown; `norm` divides returns in the aggregate row."""
+    scores = _scores(groups, step)
+    envs = sorted(scores)
+    header = (
+        "| task | (a) sspg - sac | (b) sspg-fixed - sac-fixed | round 2's gap: sac - sspg-fixed | "
+        "(c) closed by the learned alpha: sspg - sspg-fixed | share of the gap |"
+    )
+    lines = [header, "|---|---|---|---|---|---|"]
+    verdicts: dict[str, dict[str, list[str]]] = {q: {} for q, _ in QUESTIONS}
+    shares, pending = [], set()
+    for env in envs:
+        arms, row = scores[env], [env]
+        for question, (sspg, sac) in QUESTIONS:
+            if sspg in arms and sac in arms:
+                d = mean_difference(arms[sspg], arms[sac])
+                row.append(_diff(d))
+                verdicts[question].setdefault(verdict(d[1], d[2]), []).append(f"{env.split(':')[-1]} ({d[0]:+.0f})")
+            else:
+                row.append("-")
+                pending.update(a for a in (sspg, sac) if a not in arms)
+        gap = mean_difference(arms["sac"], arms["sspg-fixed"]) if "sac" in arms and "sspg-fixed" in arms else None
+        row.append(_diff(gap) if gap else "-")
+        if gap and "sspg" in arms:
+            closed = mean_difference(arms["sspg"], arms["sspg-fixed"])
+            share = "-"
+            if gap[1] > 0:  # A gap there was (sspg-fixed behind sac by its interval): what share of it closed.
+                share = f"{closed[0] / gap[0]:.0%}"
+                shares.append(f"{env.split(':')[-1]} {share}")
+            row += [_diff(closed), share]
+        else:
+            row += ["-", "-"]
+        pending.update(a for a in ("sac", "sspg-fixed", "sspg") if a not in arms)
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append(_aggregate_row(scores, envs, norm))
+    lines.append("")
+    lines.append(_reading(verdicts, shares, scores, envs, norm, step))
+    if pending:
+        lines.append(f"\nArms not yet at {step} steps on every task: {', '.join(sorted(pending))}.")
+    return "\n".join(lines) + "\n"
+
+
+def _pairs(scores, envs, a: str, b: str):
+    return [(scores[e][a], scores[e][b]) for e in envs if a in scores[e] and b in scores[e]]
+
+
+def _aggregate_row(scores, envs, norm: float) -> str:
+    row = [f"all {len(envs)} tasks, returns / {norm:g}"]
+    for a, b in (LEARNED, FIXED, ("sac", "sspg-fixed"), ("sspg", "sspg-fixed")):
+        pairs = _pairs(scores, envs, a, b)
+        row.append(_diff(aggregate_difference(pairs, norm), 3) if len(pairs) == len(envs) and envs else "-")
+    return "| " + " | ".join(row) + " | - |"
+
+
+def _reading(verdicts, shares, scores, envs, norm: float, step: int) -> str:
+    sentences = []
+    for question, (sspg, sac) in QUESTIONS:
+        by = verdicts[question]
+        if not by:
+            continue
+        parts = [f"{k} on {', '.join(v)}" for k, v in sorted(by.items()) if k != "cannot tell apart"]
+        if "cannot tell apart" in by:
+            parts.append(f"cannot be told apart from it on {', '.join(by['cannot tell apart'])}")
+        pairs = _pairs(scores, envs, sspg, sac)
+        overall = ""
+        if len(pairs) == len(envs):
+            d = aggregate_difference(pairs, norm)
+            overall = f"; over all {len(envs)} tasks it is {verdict(d[1], d[2])} ({d[0]:+.3f} of {norm:g})"
+        sentences.append(f"With {question.split(':')[0][4:]}, {sspg} is {' and '.join(parts)} against {sac}{overall}.")
+    if shares:
+        sentences.append(
+            "Of round 2's gap to SAC (where SSPG with alpha fixed at 0.2 was behind sac), the learned temperature "
+            f"closes {', '.join(shares)}."
+        )
+    if not sentences:
+        return f"No question of the study can be answered yet at {step} steps."
+    return f"At {step} steps, by the 95% interval of each difference of means: " + " ".join(sentences)

@@ -1,0 +1,57 @@
+"""The 2x2 temperature study's table and reading, from hand-made returns whose answers are known."""
+
+import numpy as np
+
+from benchmarks.temperature_study import aggregate_difference, study
+
+STEP = 100_000
+
+
+def _seeds(*returns):
+    return [{"seed": i, "steps": np.array([STEP]), "returns": np.array([r])} for i, r in enumerate(returns)]
+
+
+def test_each_question_is_answered_by_its_pair_and_the_share_of_round_twos_gap():
+    groups = {
+        # walker: round 2's gap is 800; the learned alpha closes 400 of it (50%), and still trails sac.
+        ("dmc:walker-walk", "sac"): _seeds(800, 810, 790, 805, 795),
+        ("dmc:walker-walk", "sspg-fixed"): _seeds(0, 1, 2, 1, 1),
+        ("dmc:walker-walk", "sspg"): _seeds(400, 410, 390, 405, 395),
+        ("dmc:walker-walk", "sac-fixed"): _seeds(100, 110, 90, 105, 95),
+        # cartpole: no gap in round 2 (sspg-fixed level with sac), so no share is given.
+        ("dmc:cartpole-swingup", "sac"): _seeds(800, 900, 700, 850, 750),
+        ("dmc:cartpole-swingup", "sspg-fixed"): _seeds(790, 910, 690, 860, 740),
+        ("dmc:cartpole-swingup", "sspg"): _seeds(810, 890, 710, 840, 760),
+        ("dmc:cartpole-swingup", "sac-fixed"): _seeds(820, 880, 720, 830, 770),
+    }
+    text = study(groups, STEP)
+    walker = next(line for line in text.splitlines() if line.startswith("| dmc:walker-walk"))
+    cells = [c.strip() for c in walker.split("|")[2:-1]]
+    assert cells[0].startswith("-400.0") and cells[0].endswith("behind")  # (a) sspg - sac
+    assert cells[1].startswith("-99.0") and cells[1].endswith("behind")  # (b) sspg-fixed - sac-fixed
+    assert cells[2].startswith("+799.0") and cells[2].endswith("ahead")  # sac - sspg-fixed
+    assert cells[3].startswith("+399.0") and cells[4] == "50%"  # (c) 399 of 799
+    cartpole = next(line for line in text.splitlines() if line.startswith("| dmc:cartpole-swingup"))
+    assert cartpole.rstrip().endswith("| - |")  # No gap, no share.
+    assert "closes walker-walk 50%." in text
+    assert "With learned alpha, sspg is behind on walker-walk (-400)" in text
+    assert "cannot be told apart from it on cartpole-swingup" in text
+    assert "Arms not yet" not in text
+
+
+def test_an_arm_still_running_leaves_its_questions_open_and_is_named():
+    groups = {
+        ("dmc:walker-walk", "sac"): _seeds(800, 810),
+        ("dmc:walker-walk", "sspg-fixed"): _seeds(0, 1),
+    }
+    text = study(groups, STEP)
+    assert "Arms not yet at 100000 steps on every task: sac-fixed, sspg." in text
+    assert "No question of the study can be answered yet" in text
+
+
+def test_the_aggregate_difference_is_the_mean_over_tasks_of_each_tasks_difference():
+    a, b = np.array([10.0, 20.0]), np.array([0.0, 0.0])
+    c, d = np.array([5.0, 5.0]), np.array([15.0, 15.0])
+    point, low, high = aggregate_difference([(a, b), (c, d)], norm=10.0)
+    assert point == (15.0 - 10.0) / 2 / 10.0
+    assert low <= point <= high
