@@ -18,7 +18,6 @@ from collections import defaultdict
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from configs.base import PRESETS  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
 from launch.resolve import CONFIG_JSON, read_config_json  # noqa: E402
 
@@ -45,12 +44,13 @@ def find_runs(paths: list[str]) -> list[str]:
 
 
 def agent_label(config: dict) -> str:
-    """`sspg` or `sac` for an agent's defaults, `sspg:official` for a preset, else the run's variant label
-    (a sweep arm's name, e.g. `sac-fixed`, or `--config.variant=my-ablation`)."""
-    variant = config.get("variant") or ""
+    """`sspg` or `sac` for an agent's defaults; `<agent>:<variant>` for a run with a variant label (a preset,
+    `sspg:official`, or a name of the user's), unless the variant already begins with the agent's name, as
+    a sweep arm such as `sac-fixed` does: then the variant alone."""
+    variant, name = config.get("variant") or "", config["agent"]["name"]
     if not variant:
-        return config["agent"]["name"]
-    return f"{config['agent']['name']}:{variant}" if variant in PRESETS else variant
+        return name
+    return variant if variant.startswith(f"{name}-") else f"{name}:{variant}"
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:

@@ -133,3 +133,20 @@ def test_render_names_the_packages_when_no_gl_backend_works(smoke_runs):
     assert done.returncode == 2
     for fragment in ("MUJOCO_GL=no-such-backend", "apt-get install", "libosmesa6"):
         assert fragment in done.stderr
+
+
+@pytest.mark.parametrize(
+    "name,variant,label",
+    [
+        ("sspg", "", "sspg"),  # An agent's defaults.
+        ("sspg", "official", "sspg:official"),  # A preset.
+        ("sspg", "tanh-gaussian", "sspg:tanh-gaussian"),  # A user's label.
+        ("sspg", "sspg-fixed", "sspg-fixed"),  # A sweep arm named after its agent.
+        ("sac", "sac-fixed", "sac-fixed"),
+        ("sac", "sspg-fixed", "sac:sspg-fixed"),  # Another agent's name does not pass for this one's.
+    ],
+)
+def test_runs_are_labelled_by_agent_preset_or_arm(name, variant, label):
+    from eval.plot import agent_label
+
+    assert agent_label({"agent": {"name": name}, "variant": variant}) == label
