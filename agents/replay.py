@@ -53,10 +53,10 @@ class ReplayBuffer:
         self.capacity = capacity
         self.num_seeds = k
         self.device = torch.device(device)
-        self.obs = np.empty((k, capacity, obs_dim), np.float32)
-        self.action = np.empty((k, capacity, action_dim), np.float32)
-        self.reward = np.empty((k, capacity), np.float32)
-        self.discount = np.empty((k, capacity), np.float32)
+        self.obs = np.zeros((k, capacity, obs_dim), np.float32)
+        self.action = np.zeros((k, capacity, action_dim), np.float32)
+        self.reward = np.zeros((k, capacity), np.float32)
+        self.discount = np.zeros((k, capacity), np.float32)
         self.next_slot = np.full((k, capacity), -1, np.int64)
         self.valid = np.zeros((k, capacity), bool)
         self._n_valid = [0] * k

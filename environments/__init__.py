@@ -11,6 +11,7 @@ from environments import rendering
 
 rendering.select_backend()  # Before anything imports mujoco: the user's MUJOCO_GL wins.
 
+from environments.base import NonFiniteStep  # noqa: E402
 from environments.registry import list_names, make, parse_name  # noqa: E402
 
-__all__ = ["list_names", "make", "parse_name"]
+__all__ = ["NonFiniteStep", "list_names", "make", "parse_name"]

@@ -19,11 +19,24 @@ _MID, _LAST = dm_env.StepType.MID, dm_env.StepType.LAST
 _ZERO, _ONE = np.float32(0.0), np.float32(1.0)
 
 
+class NonFiniteStep(ValueError):
+    """A task returned a NaN or infinite reward or observation; the message names which and when."""
+
+
+def _check_finite(name: str, what: str, value, episode_step: int) -> None:
+    # The door every number passes: one reduction per step, about a microsecond (guard_cost.py).
+    if not np.isfinite(value).all():
+        shown = value if np.ndim(value) == 0 else f"{int(np.sum(~np.isfinite(value)))} non-finite entries"
+        raise NonFiniteStep(f"{name} returned a non-finite {what} ({shown}) at step {episode_step} of its episode")
+
+
 class TaskEnvironment(dm_env.Environment, abc.ABC):
     """A task with a flat float32 observation and actions in [-1, 1].
 
     Discounts: a termination gives LAST with discount 0, a time-limit end LAST with
     discount 1, both at once discount 0. Rewards and discounts are float32 scalars.
+    A NaN or infinite reward or observation raises `NonFiniteStep`: nothing non-finite
+    reaches an agent, a replay or a metrics file.
     """
 
     def __init__(
@@ -127,7 +140,9 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
     def reset(self) -> dm_env.TimeStep:
         self._needs_reset = False
         self._episode_steps = 0
-        return dm_env.restart(self._reset_task())
+        obs = self._reset_task()
+        _check_finite(self.name, "observation", obs, 0)
+        return dm_env.restart(obs)
 
     def step(self, action) -> dm_env.TimeStep:
         if self._needs_reset:
@@ -144,6 +159,8 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         if self._time_limit is not None and self._episode_steps >= self._time_limit:
             truncated = True
         reward = np.float32(reward)
+        _check_finite(self.name, "reward", reward, self._episode_steps)
+        _check_finite(self.name, "observation", obs, self._episode_steps)
         if terminated:
             self._needs_reset = True
             return dm_env.TimeStep(_LAST, reward, _ZERO, obs)

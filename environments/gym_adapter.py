@@ -22,6 +22,20 @@ def registered_ids() -> frozenset[str]:
     return frozenset(gymnasium.registry)
 
 
+def retired(env_id: str) -> bool:
+    """Whether `env_id` is one of Gymnasium's retired MuJoCo versions (v2/v3, which need mujoco-py)."""
+    import gymnasium
+
+    spec = gymnasium.registry.get(env_id)
+    return spec is not None and getattr(spec.entry_point, "__name__", "") == "_raise_mujoco_py_error"
+
+
+def newest_id(env_id: str) -> str | None:
+    """The newest listed version of `env_id`'s task (`Hopper-v3` -> `Hopper-v5`), if there is one."""
+    name = env_id.rsplit("-v", 1)[0]
+    return next((i for i in listed_ids() if i.rsplit("-v", 1)[0] == name), None)
+
+
 @functools.cache
 def listed_ids() -> tuple[str, ...]:
     """The MuJoCo tasks, in their newest version: what `--list` shows."""

@@ -87,8 +87,15 @@ def make(
         return dmc.DMCEnvironment(domain, task, seed, action_repeat=action_repeat, time_limit=time_limit)
     from environments import gym_adapter
 
+    if gym_adapter.retired(rest):
+        newest = gym_adapter.newest_id(rest)
+        raise ValueError(
+            f"gym:{rest} is one of Gymnasium's retired MuJoCo versions: v2/v3 need mujoco-py, which is not "
+            f"supported; use {f'gym:{newest}' if newest else 'a -v5 task'} (python -m environments --list)."
+        )
     if rest not in gym_adapter.registered_ids():
-        raise ValueError(_unknown(name, [f"gym:{i}" for i in gym_adapter.registered_ids()]))
+        offered = [f"gym:{i}" for i in gym_adapter.registered_ids() if not gym_adapter.retired(i)]
+        raise ValueError(_unknown(name, offered))
     return gym_adapter.GymEnvironment(rest, seed, action_repeat=action_repeat, time_limit=time_limit)
 
 

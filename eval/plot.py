@@ -32,15 +32,25 @@ def find_runs(paths: list[str]) -> list[str]:
     for path in paths:
         if not os.path.isdir(path):
             raise RunError(f"{path} is not a folder: expected a run's workdir or a folder of workdirs.")
-        found = [
-            root
-            for root, _, files in os.walk(path)
-            if CONFIG_JSON in files and os.path.exists(os.path.join(root, "metrics", "eval.csv"))
-        ]
+        found = [root for root, _, files in os.walk(path) if CONFIG_JSON in files and _is_run(root)]
         if not found:
             raise RunError(f"{path} holds no run: expected config.json and metrics/eval.csv in it or below it.")
         runs += sorted(found)
     return runs
+
+
+def _is_run(folder: str) -> bool:
+    """A run's workdir: one with evaluations, or a single seed's config (a run yet to evaluate, in progress);
+    a group's own folder (its seeds are the runs) is not."""
+    if os.path.exists(os.path.join(folder, "metrics", "eval.csv")):
+        return True
+    config = read_config_json(folder)
+    return config is not None and len(config.get("seeds") or [0]) == 1
+
+
+def has_rows(seeds: list[dict]) -> list[dict]:
+    """The seeds that have evaluated at least once (a run in progress may not have yet)."""
+    return [s for s in seeds if len(s["steps"])]
 
 
 def agent_label(config: dict) -> str:
@@ -54,17 +64,28 @@ def agent_label(config: dict) -> str:
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
-    """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files."""
+    """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files.
+
+    A run without evaluations yet is a seed with no rows (`has_rows` leaves it out), so tables count it
+    as in progress. Cut rows are dropped with a warning naming the file; a NaN or infinite return is
+    refused (RunError naming the file and its row): no statistic is computed over it.
+    """
+    warn = lambda line: print(line, file=sys.stderr)
     groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
     for run in runs:
         config = read_config_json(run)
         if config is None:
             raise RunError(f"{run}/config.json is unreadable: rerun the run, or remove it from the folder.")
-        _, rows = read_rows(os.path.join(run, "metrics", "eval.csv"))
-        if not rows:
-            continue
-        steps = np.array([int(float(r["step"])) for r in rows])
+        path = os.path.join(run, "metrics", "eval.csv")
+        rows = read_rows(path, warn)[1] if os.path.exists(path) else []
+        steps = np.array([int(float(r["step"])) for r in rows], dtype=int)
         returns = np.array([float(r["eval_return_mean"]) for r in rows])
+        bad = np.flatnonzero(~np.isfinite(returns))
+        if len(bad):
+            raise RunError(
+                f"{path}: the row at step {steps[bad[0]]} has eval_return_mean {returns[bad[0]]}, not a finite "
+                "number; no statistic over it would mean anything: rerun that run, or remove it from the folder."
+            )
         groups[(config["env"], agent_label(config))].append(
             {"seed": config["seed"], "steps": steps, "returns": returns}
         )
@@ -72,7 +93,10 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
 
 
 def aggregate(seeds: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Steps all seeds share, and the mean and std over seeds at each."""
+    """Steps all seeds with evaluations share, and the mean and std over those seeds at each."""
+    seeds = has_rows(seeds)
+    if not seeds:
+        return np.array([]), np.array([]), np.array([])
     common = sorted(set.intersection(*(set(s["steps"].tolist()) for s in seeds)))
     values = np.array([[s["returns"][list(s["steps"]).index(t)] for t in common] for s in seeds])
     return np.array(common), values.mean(0), values.std(0)
@@ -88,7 +112,8 @@ def summary_table(groups) -> str:
         if len(steps) == 0:
             continue
         lines.append(
-            f"| {env} | {agent} | {len(seeds)} | {steps[-1]} | {mean[-1]:.1f} ± {std[-1]:.1f} | {mean.max():.1f} |"
+            f"| {env} | {agent} | {len(has_rows(seeds))} | {steps[-1]} | {mean[-1]:.1f} ± {std[-1]:.1f} | "
+            f"{mean.max():.1f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -106,7 +131,9 @@ def plot(groups, out: str) -> None:
             if e != env:
                 continue
             steps, mean, std = aggregate(seeds)
-            ax.plot(steps, mean, label=f"{agent.upper()} (n={len(seeds)} seeds)")
+            if not len(steps):
+                continue
+            ax.plot(steps, mean, label=f"{agent.upper()} (n={len(has_rows(seeds))} seeds)")
             ax.fill_between(steps, mean - std, mean + std, alpha=0.25)
         ax.set_title(env)
         ax.set_xlabel("environment steps")
@@ -127,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     table_path = args.table or os.path.splitext(args.out)[0] + ".md"
     try:
         groups = load_groups(find_runs(args.runs))
-        if not groups:
+        if not any(has_rows(seeds) for seeds in groups.values()):
             raise RunError(
                 f"No evaluation rows in {', '.join(args.runs)}: have the runs reached their first eval_every?"
             )

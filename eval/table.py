@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import os
 import sys
 from typing import Any
@@ -27,7 +28,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from eval.plot import RunError, find_runs, load_groups  # noqa: E402
+from eval.plot import RunError, find_runs, has_rows, load_groups  # noqa: E402
 
 REPS = 5000  # Bootstrap resamples.
 
@@ -56,6 +57,13 @@ def load_reference(path: str) -> Reference:
 
     Each score is a mean or `[mean, spread]`; both keys are optional. Raises RunError, in one line.
     """
+
+    def number(value, where: str) -> float:
+        # json reads NaN and Infinity as floats, and float() would take "700": a figure must be a finite number.
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise RunError(f"--reference {path}: {where} is {value!r}, not a finite number.")
+        return float(value)
+
     try:
         with open(path) as f:
             raw = json.load(f)
@@ -63,18 +71,22 @@ def load_reference(path: str) -> Reference:
             Published(
                 agent=str(p["agent"]),
                 source=str(p["source"]),
-                step=int(p["step"]),
+                step=int(number(p["step"], f"the step of {p['agent']!r}")),
                 scores={
-                    env: (float(v[0]), float(v[1])) if isinstance(v, list) else (float(v), None)
+                    env: (number(v[0], f"{p['agent']!r} on {env}"), number(v[1], f"{p['agent']!r}'s spread on {env}"))
+                    if isinstance(v, list)
+                    else (number(v, f"{p['agent']!r} on {env}"), None)
                     for env, v in p["scores"].items()
                 },
                 spread=str(p.get("spread", "std")),
             )
             for p in raw.get("published", [])
         )
-        normalise = {env: float(v) for env, v in raw.get("normalise", {}).items()}
+        normalise = {env: number(v, f"the normalising score of {env}") for env, v in raw.get("normalise", {}).items()}
     except OSError as error:
         raise RunError(f"--reference {path}: {error.strerror}.") from None
+    except RunError:
+        raise
     except (ValueError, KeyError, TypeError, AttributeError, IndexError) as error:
         raise RunError(
             f"--reference {path} is not a reference file ({type(error).__name__}: {error}); expected "
@@ -103,6 +115,9 @@ def mean_difference(a: np.ndarray, b: np.ndarray, reps: int = REPS, seed: int = 
     return float(a.mean() - b.mean()), float(low), float(high)
 
 
+MIN_SEEDS = 2  # Fewer seeds on either side give a zero-width interval: no verdict is drawn from them.
+
+
 def verdict(low: float, high: float) -> str:
     """What a difference's interval allows saying."""
     return "ahead" if low > 0 else "behind" if high < 0 else "cannot tell apart"
@@ -127,7 +142,8 @@ def _cell(point: float, interval) -> str:
 
 
 def _budgets(groups, env: str, budgets: list[int] | None) -> list[int]:
-    return budgets or [max(int(max(s["steps"])) for (e, _), seeds in groups.items() if e == env for s in seeds)]
+    reached = [int(max(s["steps"])) for (e, _), seeds in groups.items() if e == env for s in has_rows(seeds)]
+    return budgets or ([max(reached)] if reached else [])
 
 
 @dataclasses.dataclass
@@ -149,8 +165,12 @@ def results(groups, budgets: list[int] | None, baseline: str | None) -> list[Tas
         for step in _budgets(groups, env, budgets):
             scores = {a: v for a in agents if len(v := _at(groups[env, a], step))}
             differences = {}
-            if baseline in scores:
-                differences = {a: mean_difference(v, scores[baseline]) for a, v in scores.items() if a != baseline}
+            if baseline in scores and len(scores[baseline]) >= MIN_SEEDS:
+                differences = {
+                    a: mean_difference(v, scores[baseline])
+                    for a, v in scores.items()
+                    if a != baseline and len(v) >= MIN_SEEDS
+                }
             runs = {a: len(groups[env, a]) for a in agents}
             out.append(TaskResult(env, step, scores, runs, differences))
     return out
@@ -164,7 +184,7 @@ def tables(groups, budgets, reference: Reference | None = None, baseline: str | 
         if not task.scores:
             continue
         points, intervals = _estimates({a: v[:, None] for a, v in task.scores.items()})
-        with_baseline = bool(task.differences)
+        with_baseline = baseline is not None and baseline in task.scores
         header = "| agent | seeds | mean [95% CI] | IQM [95% CI] |" + (
             f" mean - {baseline} [95% CI] |" if with_baseline else ""
         )
@@ -175,7 +195,10 @@ def tables(groups, budgets, reference: Reference | None = None, baseline: str | 
             row = [agent, seeds, _cell(mean, (low[0], high[0])), _cell(iqm, (low[1], high[1]))]
             if with_baseline:
                 d = task.differences.get(agent)
-                row.append(f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]: {verdict(d[1], d[2])}" if d else "-")
+                if d:
+                    row.append(f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]: {verdict(d[1], d[2])}")
+                else:
+                    row.append("-" if agent == baseline else f"no verdict: fewer than {MIN_SEEDS} seeds")
             lines.append("| " + " | ".join(row) + " |")
         for p in reference.published:
             if p.step == task.step and task.env in p.scores:
@@ -329,7 +352,7 @@ def draw(groups, reference: Reference | None = None):
     colour = {agent: palette[i % len(palette)] for i, agent in enumerate(agents)}
     agent_labels = {}  # With the seeds each agent has: one count, or the fewest-most over its panels.
     for a in agents:
-        n = sorted({len(s) for (_, b), s in groups.items() if b == a})
+        n = sorted({len(has_rows(s)) for (_, b), s in groups.items() if b == a})
         agent_labels[a] = f"{a} (n={n[0]})" if len(n) == 1 else f"{a} (n={n[0]}-{n[-1]})"
     published_labels = [f"{p.agent}, published ({p.source})" for p in reference.published]
     cols = min(3, len(envs))
@@ -338,7 +361,8 @@ def draw(groups, reference: Reference | None = None):
     handles: dict[str, Any] = {}
     for ax, env in zip(axes.flat, envs):
         for (e, agent), seeds in sorted(groups.items()):
-            if e != env:
+            seeds = has_rows(seeds)
+            if e != env or not seeds:
                 continue
             common = sorted(set.intersection(*(set(s["steps"].tolist()) for s in seeds)))
             values = np.stack([_at(seeds, t) for t in common], axis=1)  # [seeds, steps]
@@ -379,7 +403,7 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or os.path.join(args.dirs[0], "results")
     try:
         groups = load_groups(find_runs(args.dirs))
-        if not groups:
+        if not any(has_rows(seeds) for seeds in groups.values()):
             raise RunError(f"No evaluation rows under {', '.join(args.dirs)}.")
         reference = load_reference(args.reference) if args.reference else None
         if args.baseline and args.baseline not in {a for _, a in groups}:

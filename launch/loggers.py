@@ -12,6 +12,7 @@ import abc
 import csv
 import io
 import os
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -176,14 +177,33 @@ class TensorBoardLogger(Logger):
             self._writer.add_scalar(f"{self._label}/{tag}", float(value), int(row["step"]))
 
 
+def _quiet_writer_threads() -> None:
+    """TensorBoard's writer thread dies on an OSError (a full disk, a deleted folder) with a traceback; the
+    error is also raised at the next write, where `SharedSummaryWriter` reports it in one line. Only that
+    thread's traceback is silenced; every other thread's still prints."""
+    previous = threading.excepthook
+    if getattr(previous, "_quiets_tensorboard", False):
+        return
+
+    def hook(args):
+        if type(args.thread).__name__ == "_AsyncWriterThread" and isinstance(args.exc_value, OSError):
+            return
+        previous(args)
+
+    hook._quiets_tensorboard = True
+    threading.excepthook = hook
+
+
 class SharedSummaryWriter:
     """One TensorBoard event file for a run's streams; the first failure is reported and ends it."""
 
     def __init__(self, logdir: str, resume_step: int | None, warn: Callable[[str], None] = print):
         from torch.utils.tensorboard import SummaryWriter
 
+        _quiet_writer_threads()
         self.failed = False
         self._warn = warn
+        self._logdir = logdir
         # purge_step drops events a killed run wrote after its checkpoint.
         purge = None if resume_step is None else resume_step + 1
         self._writer = self._guard(lambda: SummaryWriter(logdir, purge_step=purge))
@@ -199,10 +219,14 @@ class SharedSummaryWriter:
             return None
 
     def add_scalar(self, tag: str, value: float, step: int) -> None:
+        # Each event reopens the file by name: were the folder deleted under the run, the writer's thread
+        # would die with a traceback. Stop writing instead; the run itself reports the vanished workdir.
+        if not self.failed and not os.path.isdir(self._logdir):
+            self.failed = True
         self._guard(lambda: self._writer.add_scalar(tag, value, step))
 
     def close(self) -> None:
-        if self._writer is not None:
+        if self._writer is not None and not self.failed and os.path.isdir(self._logdir):
             self._guard(self._writer.close)
 
 

@@ -178,7 +178,9 @@ def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
     """The first field (dotted) where two resolved configs differ beyond `RESUMABLE_CHANGES`, as
     `key: <saved> there, <cfg> now`; None when they are the same run."""
     saved, cfg = flatten(saved), flatten(cfg)
-    for key in sorted(set(saved) | set(cfg)):
+    # What tells two runs apart most plainly first: another task or agent is named as such.
+    first = ("env", "agent.name", "variant")
+    for key in [*first, *sorted((set(saved) | set(cfg)) - set(first))]:
         if key in RESUMABLE_CHANGES or key == "workdir":
             continue
         if saved.get(key) != cfg.get(key):

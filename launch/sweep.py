@@ -58,12 +58,30 @@ def main(argv) -> int:
     directory = os.path.normpath(_DIR.value)
     if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
+    from launch.workdir_lock import WorkdirLock, WorkdirLocked
+
     try:
         cells = sweep_grid.expand(_SWEEP.value, directory)
         sweep_grid.claim(directory, _SWEEP.value)
+        # One driver per --dir: a second one would start every cell again beside the first's.
+        lock = WorkdirLock(
+            directory, name=SWEEP_LOCK, holder="another sweep driver", fix="or choose another --dir"
+        ).acquire()
         sweep_grid.check_existing(cells)
-    except sweep_grid.SweepError as error:
+        sweep_grid.set_aside_bad_records(cells, warn=lambda line: print(line, flush=True))
+    except (sweep_grid.SweepError, WorkdirLocked) as error:
         return _fail(str(error))
+    except OSError as error:
+        return _fail(f"--dir {directory} cannot be written ({error.strerror or error}): choose another --dir.")
+    try:
+        return _sweep(cells, directory)
+    finally:
+        lock.release()
+
+
+def _sweep(cells, directory: str) -> int:
+    from launch import sweep_grid
+
     todo = [c for c in cells if sweep_grid.finished(c) is None]
     print(f"{len(cells)} cells in {directory}: {len(cells) - len(todo)} finished, {len(todo)} to run.", flush=True)
     if not todo:
@@ -83,6 +101,9 @@ def main(argv) -> int:
         return _run(ray, todo, threads, len(cells) - len(todo), len(cells))
     finally:
         ray.shutdown()
+
+
+SWEEP_LOCK = "sweep.lock"  # Held by the driver of <dir> while it runs.
 
 
 def _interrupt(signum, frame) -> None:
@@ -154,6 +175,10 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
                 print(
                     f"failed {cell.name} after {_RETRIES.value} retries: {reason}; log: {cell.log} {where}", flush=True
                 )
+                continue
+            if record.get("error"):  # A user error (a bad task, a vanished workdir): retrying cannot help.
+                failed.append(cell)
+                print(f"failed {cell.name}: {record['error']}; log: {cell.log} {where}", flush=True)
                 continue
             shown = ", ".join(f"{row['eval_return_mean']:.1f}" for row in record["last_eval"]) or "-"
             print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)

@@ -23,9 +23,10 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         worker starts in a folder of Ray's own).
 
     Raises:
-      whatever training raises: Ray retries the cell, then the sweep reports it.
+      whatever training raises but a user error (returned as `{"error": ...}`): Ray retries the
+      cell, then the sweep reports it.
     """
-    from launch.train import train
+    from launch.train import USER_ERRORS, train
 
     workdir = config["workdir"]
     if cwd is not None and not os.path.isabs(workdir):
@@ -35,7 +36,11 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
     with open(os.path.join(workdir, "log.txt"), "a") as log, contextlib.redirect_stdout(log):
         with contextlib.redirect_stderr(log):
             print(f"--- cell started at {time.strftime('%Y-%m-%d %H:%M:%S')} (pid {os.getpid()})", flush=True)
-            summary = train(config)
+            try:
+                summary = train(config)
+            except USER_ERRORS as error:  # Reported by the sweep in one line, not retried: a rerun cannot fix it.
+                print(f"error: {error}", flush=True)
+                return {"error": str(error)}
     record = {
         "steps": summary["steps"],
         "interrupted": summary["interrupted"],

@@ -31,12 +31,13 @@ import importlib.util
 import json
 import os
 import tempfile
+import time
 from typing import Any
 
 from agents import registry
 from agents.config import AgentConfigError
 from configs import base
-from launch.resolve import CONFIG_JSON, ConfigError, first_difference, flatten, resolve_config
+from launch.resolve import CONFIG_JSON, SEED_DIR, ConfigError, first_difference, flatten, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell", "arms")
@@ -111,12 +112,15 @@ def expand(sweep, directory: str) -> list[Cell]:
             raise SweepError(f"sweep.{key} must be a non-empty list, got {values[key]!r}.")
     if len(set(values["agents"])) != len(values["agents"]):
         raise SweepError(f"sweep.agents holds duplicates: {list(values['agents'])}.")
+    bad = [s for s in values["seeds"] if not isinstance(s, int) or isinstance(s, bool) or s < 0]
+    if bad:
+        raise SweepError(f"sweep.seeds must be integers >= 0, got {bad[0]!r} in {list(values['seeds'])}.")
     if len(set(values["seeds"])) != len(values["seeds"]):
         raise SweepError(f"sweep.seeds holds duplicates: {list(values['seeds'])}.")
     per = values.get("seeds_per_cell", 1)
     if not isinstance(per, int) or isinstance(per, bool) or per < 1:
         raise SweepError(f"sweep.seeds_per_cell must be an integer >= 1, got {per!r}.")
-    seeds = [int(s) for s in values["seeds"]]
+    seeds = list(values["seeds"])
     groups = [tuple(seeds[i : i + per]) for i in range(0, len(seeds), per)]
     _check_envs(values["envs"])
     cells = []
@@ -172,9 +176,10 @@ def _cell_config(
     parameter = named.config if named else arm
     try:
         config = module.get_config(parameter)
-    except (AgentConfigError, ValueError) as error:
+    except Exception as error:  # noqa: BLE001 - a base config's own code may raise anything: one line for all.
         where = f"sweep arm {arm!r} (config {parameter!r})" if named else f"sweep agent {arm!r}"
-        raise SweepError(f"{where}: {error}") from None
+        reason = str(error) if isinstance(error, (AgentConfigError, ValueError)) else f"{type(error).__name__}: {error}"
+        raise SweepError(f"{where}: {reason}") from None
     _apply(config, overrides, "sweep override")
     if named:
         _apply(config, named.overrides, f"sweep arm {arm!r}: override")
@@ -251,8 +256,14 @@ def claim(directory: str, sweep) -> None:
     path = os.path.join(directory, SWEEP_FILE)
     mine = identity(sweep)
     if os.path.exists(path):
-        with open(path) as f:
-            theirs = json.load(f)
+        try:
+            with open(path) as f:
+                theirs = json.load(f)
+        except (OSError, ValueError, UnicodeDecodeError) as error:
+            raise SweepError(
+                f"{path} is unreadable ({type(error).__name__}); it records which sweep {directory} holds: "
+                f"restore it, or rewrite it as {json.dumps(mine, sort_keys=True)} if the cells are this sweep's."
+            ) from None
         if theirs != mine:
             raise SweepError(
                 f"{directory} holds another sweep's cells (its {SWEEP_FILE}: {theirs}); "
@@ -267,12 +278,53 @@ def claim(directory: str, sweep) -> None:
     os.replace(path + ".tmp", path)
 
 
-def finished(cell: Cell) -> dict[str, Any] | None:
-    """The cell's record if it ran to its `num_steps`, else None."""
-    path = os.path.join(cell.workdir, CELL_FILE)
+def read_record(cell: Cell) -> dict[str, Any] | None:
+    """The cell's `cell.json` if it is a record (a dict whose `steps` is an integer), else None."""
     try:
-        with open(path) as f:
+        with open(os.path.join(cell.workdir, CELL_FILE)) as f:
             record = json.load(f)
-    except (OSError, ValueError):
+    except (OSError, ValueError, UnicodeDecodeError):
         return None
-    return record if record.get("steps", -1) >= cell.config["num_steps"] else None
+    steps = record.get("steps") if isinstance(record, dict) else None
+    return record if isinstance(steps, int) and not isinstance(steps, bool) else None
+
+
+def set_aside_bad_records(cells: list[Cell], warn) -> None:
+    """Renames each `cell.json` that is not a record (cut, garbled, of another shape) aside, telling `warn`:
+    the cell then reruns, resuming from its checkpoint, and writes its record anew."""
+    for cell in cells:
+        path = os.path.join(cell.workdir, CELL_FILE)
+        if os.path.exists(path) and read_record(cell) is None:
+            aside = f"{path}.unreadable-{int(time.time())}"
+            os.replace(path, aside)
+            warn(f"warning: {path} is not a cell record; moved to {aside}, and the cell resumes to rewrite it.")
+
+
+def seed_workdirs(cell: Cell) -> list[str]:
+    """Where each of the cell's seeds writes its metrics (the cell's workdir for one seed)."""
+    if len(cell.seeds) == 1:
+        return [cell.workdir]
+    return [os.path.join(cell.workdir, SEED_DIR.format(s)) for s in cell.seeds]
+
+
+def finished(cell: Cell) -> dict[str, Any] | None:
+    """The cell's record if the cell ran to its `num_steps` and its files agree, else None.
+
+    Agreeing: a record of at least `num_steps`, the cell's `config.json`, and each seed's
+    `config.json` and `metrics/eval.csv` whose last row is at `num_steps` or later. A cell whose
+    files were deleted or cut is not finished, so it reruns (from its checkpoint, if one is left).
+    """
+    from launch.loggers import read_rows
+
+    record = read_record(cell)
+    steps = cell.config["num_steps"]
+    if record is None or record["steps"] < steps or not os.path.exists(os.path.join(cell.workdir, CONFIG_JSON)):
+        return None
+    for where in seed_workdirs(cell):
+        eval_csv = os.path.join(where, "metrics", "eval.csv")
+        if not os.path.exists(os.path.join(where, CONFIG_JSON)) or not os.path.exists(eval_csv):
+            return None
+        rows = read_rows(eval_csv)[1]
+        if not rows or int(float(rows[-1]["step"])) < steps:
+            return None
+    return record

@@ -35,8 +35,14 @@ from launch.workdir_lock import WorkdirLock, WorkdirLocked
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
 STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
 STOP_POLL = 100  # Steps between looks for the stop file.
+
+
+class WorkdirVanished(RuntimeError):
+    """The run's workdir was deleted while it trained."""
+
+
 # What a user can get wrong: each is reported as one `error:` line.
-USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError)
+USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError, WorkdirVanished)
 
 
 @dataclasses.dataclass
@@ -87,6 +93,12 @@ def setup(config) -> Run:
         previous = saved if saved is not None else (checkpoints.saved_config(latest) if latest else None)
         if previous is not None:  # Unset agent fields keep the run's own values (a default may have changed).
             cfg = resolve.resolve_config({**_as_dict(config), "workdir": workdir}, saved=previous)
+        if saved is None and cfg["start_steps"] >= cfg["num_steps"]:
+            print(
+                f"warning: start_steps ({cfg['start_steps']}) >= num_steps ({cfg['num_steps']}): every action of "
+                "this run is random and its policy never acts in training; lower --config.start_steps to use it.",
+                flush=True,
+            )
         if saved is not None:
             resolve.check_same_run(saved, cfg, workdir)
         if latest is not None:
@@ -169,7 +181,9 @@ class _Trainer:
         learner = self.state.agent.learner
         self.guard = FinitenessGuard(getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"])
         self.stop_signal: str | None = None
-        self.last_eval: list[dict[str, Any]] = []  # Each seed's latest evaluation row.
+        # Each seed's latest evaluation row; a resumed run starts from what its eval.csv holds, so a
+        # rerun of a finished run (zero steps to go) reports its evaluations, not none.
+        self.last_eval: list[dict[str, Any]] = _saved_evaluations(run.seed_workdirs) if resume_step is not None else []
         self.checkpoint: str | None = run.resumed_from
         self.saved_step = step if run.resumed_from is not None else None
 
@@ -184,7 +198,7 @@ class _Trainer:
                 f"Resumed {self.run.workdir} from {self.run.resumed_from} at step {state.loop.total_steps}."
             )
         try:
-            with _stop_on_signals(self._on_signal):
+            with _stop_on_signals(self._on_signal), _at_the_door("training", lambda: state.loop.total_steps):
                 state.loop.run(
                     num_steps=cfg["num_steps"] - state.loop.total_steps,
                     on_step=self._on_step,
@@ -216,8 +230,10 @@ class _Trainer:
 
     def _on_step(self, step: int) -> None:
         self.guard.check_metrics(self.state.agent.metrics, step)
-        if step % STOP_POLL == 0 and os.path.exists(os.path.join(self.run.workdir, STOP_FILE)):
-            self.stop_signal = STOP_FILE
+        if step % STOP_POLL == 0:
+            self._check_workdirs()
+            if os.path.exists(os.path.join(self.run.workdir, STOP_FILE)):
+                self.stop_signal = STOP_FILE
         self.progress.step(step)
         schedule = self.state.schedule
         if step >= schedule.next_eval:
@@ -249,15 +265,26 @@ class _Trainer:
         )
 
     def _evaluate(self, step: int) -> None:
-        returns = agents.evaluate(self.state.eval_envs, self.run.evaluator, self.cfg["eval_episodes"])
+        with _at_the_door("evaluation", lambda: step):
+            returns = agents.evaluate(self.state.eval_envs, self.run.evaluator, self.cfg["eval_episodes"])
         wall_time = self.state.clock.elapsed()
         self.last_eval = [evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
         for logs, row in zip(self.logs, self.last_eval):
             logs["eval"].write(row)
         self.state.schedule.next_eval = Schedule.after(step, self.cfg["eval_every"])
 
+    def _check_workdirs(self) -> None:
+        """Stops the run if its workdir (or a seed's) was deleted under it: its metrics would go nowhere."""
+        for where in {self.run.workdir, *self.run.seed_workdirs}:
+            if not os.path.exists(os.path.join(where, resolve.CONFIG_JSON)):
+                raise WorkdirVanished(
+                    f"{where} vanished while the run trained (deleted or moved?): its metrics and config are gone, "
+                    f"so the run stops at step {self.state.loop.total_steps}. Start it again to rerun it."
+                )
+
     def _save(self) -> None:
         step = self.state.loop.total_steps
+        self._check_workdirs()  # Never a checkpoint beside metrics that are gone.
         self.guard.check_tensors(step)  # A bad state is never written.
         self.checkpoint = self.state.save(self.run.workdir)
         self.saved_step = step
@@ -275,6 +302,20 @@ class _Trainer:
                 self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
 
 
+def _saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:
+    """Each seed's last row of `metrics/eval.csv`, as numbers; empty unless every seed has one."""
+    from launch.loggers import read_rows
+
+    rows = []
+    for where in seed_workdirs:
+        path = os.path.join(where, "metrics", "eval.csv")
+        found = read_rows(path)[1] if os.path.exists(path) else []
+        if not found:
+            return []
+        rows.append({k: int(float(v)) if k in ("step", "eval_episodes") else float(v) for k, v in found[-1].items()})
+    return rows
+
+
 def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:
     """The `eval` stream's row for the returns of one evaluation."""
     return {
@@ -284,6 +325,18 @@ def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:
         "eval_episodes": len(returns),
         "wall_time": wall_time,
     }
+
+
+@contextlib.contextmanager
+def _at_the_door(role: str, step):
+    """A non-finite reward or observation from an environment stops the run as a `NonFiniteError` naming it."""
+    try:
+        yield
+    except environments.NonFiniteStep as error:
+        raise NonFiniteError(
+            f"the {role} environment: {error}, at training step {step()}. The run stops without a checkpoint of "
+            "this state; the last good one is kept. Check the task's reward and observation code."
+        ) from None
 
 
 @contextlib.contextmanager

@@ -20,8 +20,16 @@ class WorkdirLocked(RuntimeError):
 class WorkdirLock:
     """Held from `acquire()` to `release()` (or the process's end)."""
 
-    def __init__(self, workdir: str):
-        self.path = os.path.join(workdir, LOCK_NAME)
+    def __init__(
+        self,
+        workdir: str,
+        name: str = LOCK_NAME,
+        holder: str = "another run",
+        fix: str = "or choose another --config.workdir",
+    ):
+        """Args: the folder; the lock file's name in it; who holds such a lock, and the way out, for the error."""
+        self.path = os.path.join(workdir, name)
+        self._holder, self._fix = holder, fix
         self._fd: int | None = None
 
     def acquire(self) -> WorkdirLock:
@@ -34,8 +42,8 @@ class WorkdirLock:
             holder = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
             os.close(fd)
             raise WorkdirLocked(
-                f"{os.path.dirname(self.path)} is in use by another run (pid {holder}): wait for it to finish, "
-                "stop it, or choose another --config.workdir."
+                f"{os.path.dirname(self.path)} is in use by {self._holder} (pid {holder}): wait for it to finish, "
+                f"stop it, {self._fix}."
             ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())

@@ -122,10 +122,11 @@ def test_the_table_holds_the_numbers_of_the_csvs(smoke_sweep, tmp_path):
 
 def test_a_rerun_leaves_finished_cells_untouched(smoke_sweep):
     directory, _ = smoke_sweep
-    before = {}
+    before = {}  # Every file of the cells (the driver's own lock is rewritten by each driver).
     for root, _, files in os.walk(directory):
         for name in files:
-            before[os.path.join(root, name)] = os.stat(os.path.join(root, name)).st_mtime_ns
+            if name != "sweep.lock":
+                before[os.path.join(root, name)] = os.stat(os.path.join(root, name)).st_mtime_ns
     done = _sweep("--sweep=sweeps/smoke.py", f"--dir={directory}")
     assert done.returncode == 0, done.stderr
     assert "8 cells" in done.stdout and "8 finished, 0 to run" in done.stdout
@@ -223,7 +224,9 @@ def test_a_stop_reaches_a_cell_that_starts_after_it(tmp_path):
     assert ray.started and running == {}
 
 
-def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_path):
+def test_a_cell_failing_on_a_user_error_is_reported_once_and_the_others_complete(tmp_path):
+    """A checkpoint that cannot be written is a user error: a retry could not fix it, so none is made
+    (a crashed cell is retried: `test_a_killed_cell_is_retried_and_resumes_to_the_same_result`)."""
     sweep = _sweep_file(tmp_path, seeds=[0, 1], overrides={"num_steps": 200, "checkpoint_every": 100})
     directory = str(tmp_path / "out")
     bad = _cell(directory, "dmc:cartpole-swingup", "sspg", 1)
@@ -241,9 +244,10 @@ def test_a_failing_cell_is_retried_then_reported_and_the_others_complete(tmp_pat
         json.dump(sweep_grid.identity(spec), f)
     done = _sweep(f"--sweep={sweep}", f"--dir={directory}", "--max_retries=1")
     assert done.returncode == 1, done.stdout + done.stderr
-    assert "failed dmc:cartpole-swingup sspg seed 1 after 1 retries" in done.stdout
+    assert "failed dmc:cartpole-swingup sspg seed 1: " in done.stdout and "retries" not in done.stdout
+    assert "Could not write checkpoint" in done.stdout
     assert f"log: {os.path.join(bad, 'log.txt')}" in done.stdout
-    assert open(os.path.join(bad, "log.txt")).read().count("--- cell started") == 2
+    assert open(os.path.join(bad, "log.txt")).read().count("--- cell started") == 1
     assert os.path.exists(os.path.join(_cell(directory, "dmc:cartpole-swingup", "sspg", 0), "cell.json"))
 
 
@@ -319,7 +323,7 @@ def test_a_local_ray_that_does_not_start_is_one_line_and_runs_nothing(tmp_path, 
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1, err
     assert err[0].startswith("error: cannot start Ray: The current node timed out during startup.")
-    assert not any(name != "sweep.json" for name in os.listdir(tmp_path / "out"))
+    assert not any(name not in ("sweep.json", "sweep.lock") for name in os.listdir(tmp_path / "out"))
 
 
 def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_path):
