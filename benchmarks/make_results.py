@@ -68,8 +68,7 @@ SECTIONS = [
     ),
     (
         "guard_cost",
-        "What the finiteness checks cost a training step (the guard's, and the door's on every reward and "
-        "observation)",
+        "What the finiteness checks cost a training step (the guard's, and the door's on every reward and observation)",
         "bash benchmarks/record.sh guard_cost python benchmarks/guard_cost.py --rounds 40",
     ),
     (

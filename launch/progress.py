@@ -9,6 +9,11 @@ from typing import Any
 from launch.loggers import Logger
 
 
+def significant(x: float) -> str:
+    """A return as a person reads it: three significant figures (0.0211, 23.1, 823), whole numbers past 1000."""
+    return f"{x:.0f}" if abs(x) >= 1000 else f"{x:.3g}"
+
+
 class Progress:
     """The bar (when stderr is a terminal and `enabled`) and the lines printed beside it."""
 
@@ -50,8 +55,8 @@ class TerminalLogger(Logger):
     def write(self, row: Mapping[str, Any]) -> None:
         if self._label == "eval":
             mean, std = float(row["eval_return_mean"]), float(row["eval_return_std"])
-            self._progress.show(eval=f"{mean:.1f}")
-            self._progress.write(f"step {row['step']}: eval return {mean:.1f} ± {std:.1f}")
+            self._progress.show(eval=significant(mean))
+            self._progress.write(f"step {row['step']}: eval return {significant(mean)} ± {significant(std)}")
         else:
             ep, sps = float(row["episode_return"]), float(row["steps_per_second"])
-            self._progress.show(ep=f"{ep:.1f}", sps=f"{sps:.0f}")
+            self._progress.show(ep=significant(ep), sps=f"{sps:.0f}")

@@ -23,6 +23,7 @@ def main(argv):
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)  # dm_control's INFO lines are noise here.
+    from launch.progress import significant
     from launch.train import USER_ERRORS, train
 
     try:
@@ -30,7 +31,7 @@ def main(argv):
     except USER_ERRORS as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    returns = [f"{row['eval_return_mean']:.1f}" for row in summary["last_eval"]]
+    returns = [significant(row["eval_return_mean"]) for row in summary["last_eval"]]
     if returns:
         print(f"Done: {summary['steps']} steps; last eval return {', '.join(returns)}; {summary['workdir']}")
     return 0

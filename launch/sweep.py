@@ -144,6 +144,7 @@ def _probe(address: str, timeout: float = 5.0) -> None:
 
 
 def _run(ray, todo, threads: int, done: int, total: int) -> int:
+    from launch.progress import significant
     from launch.sweep_cell import run_cell
     from launch.train import STOP_FILE
 
@@ -180,7 +181,7 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
                 failed.append(cell)
                 print(f"failed {cell.name}: {record['error']}; log: {cell.log} {where}", flush=True)
                 continue
-            shown = ", ".join(f"{row['eval_return_mean']:.1f}" for row in record["last_eval"]) or "-"
+            shown = ", ".join(significant(row["eval_return_mean"]) for row in record["last_eval"]) or "-"
             print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)
     except KeyboardInterrupt:
         print(f"Stopping {len(running)} running cell(s) with a checkpoint...", flush=True)

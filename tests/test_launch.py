@@ -222,3 +222,12 @@ def test_cli_bad_input_is_one_line_and_nonzero(override, fragment):
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert lines[-1].startswith("error:") and fragment in lines[-1]
     assert "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize(
+    "value,shown", [(0.0211, "0.0211"), (0.0, "0"), (23.08, "23.1"), (-5.43, "-5.43"), (823.4, "823"), (1234.6, "1235")]
+)
+def test_the_terminal_shows_returns_to_three_significant_figures(value, shown):
+    from launch.progress import significant
+
+    assert significant(value) == shown  # 0.0211 printed as 0.0 looked like broken learning.
