@@ -19,7 +19,16 @@ from agents.config import AgentConfig, AgentConfigError
 from agents.precision import PRECISIONS
 
 # Fields a rerun in the same workdir may change; any other difference is another run.
-RESUMABLE_CHANGES = ("num_steps", "progress", "threads", "device", "keep_checkpoints", "video_every", "video_size")
+RESUMABLE_CHANGES = (
+    "num_steps",
+    "progress",
+    "threads",
+    "device",
+    "keep_checkpoints",
+    "video_every",
+    "video_size",
+    "loggers",
+)
 # The positive integers of a run, and the non-negative ones.
 _POSITIVE = ("num_steps", "eval_every", "eval_episodes", "checkpoint_every", "keep_checkpoints", "action_repeat")
 _NON_NEGATIVE = ("start_steps", "video_every", "threads")
@@ -58,6 +67,12 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         _check(_is_int(cfg[key]) and cfg[key] >= 0, key, "an integer >= 0", cfg[key])
     _check(_is_int(cfg["seed"]) and cfg["seed"] >= 0, "seed", "an integer >= 0", cfg["seed"])
     cfg["seeds"] = _resolve_seeds(cfg)
+    from launch.loggers.run_loggers import check_names  # No torch: the loggers import theirs when built.
+
+    problem = check_names(cfg.setdefault("loggers", ("csv", "tensorboard")))
+    if problem:
+        raise ConfigError(f"{problem} (--config.loggers=...).")
+    cfg["loggers"] = list(cfg["loggers"])
     cfg["num_seeds"] = len(cfg["seeds"])
     _check(cfg["precision"] in PRECISIONS, "precision", f"one of {PRECISIONS}", cfg["precision"])
     limit = cfg["time_limit"]

@@ -23,7 +23,7 @@ def main(argv):
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)  # dm_control's INFO lines are noise here.
-    from launch.progress import significant
+    from launch.loggers.terminal import significant
     from launch.train import USER_ERRORS, train
 
     try:

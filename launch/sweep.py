@@ -144,7 +144,7 @@ def _probe(address: str, timeout: float = 5.0) -> None:
 
 
 def _run(ray, todo, threads: int, done: int, total: int) -> int:
-    from launch.progress import significant
+    from launch.loggers.terminal import significant
     from launch.sweep_cell import run_cell
     from launch.train import STOP_FILE
 

@@ -26,8 +26,8 @@ from agents.loop import ReplayMismatch
 from environments import rendering
 from launch import checkpoints, resolve
 from launch.guard import FinitenessGuard, NonFiniteError
-from launch.loggers import RunLoggers
-from launch.progress import Progress, TerminalLogger
+from launch.loggers import LogContext, RunLoggers
+from launch.loggers.terminal import Progress, TerminalLogger
 from launch.resolve import ConfigError
 from launch.run_state import Clock, RunState, Schedule
 from launch.workdir_lock import WorkdirLock, WorkdirLocked
@@ -173,11 +173,19 @@ class _Trainer:
         self.progress = Progress(self.cfg["num_steps"], step, self.cfg["progress"])
         resume_step = step if run.resumed_from is not None else None
         # The terminal shows the first seed's rows; every seed's go to its own files.
-        extra = {name: [TerminalLogger(self.progress, name)] for name in RunLoggers.STREAMS}
-        self.logs = [
-            RunLoggers(where, resume_step, extra if k == 0 else None, warn=self.progress.write)
-            for k, where in enumerate(run.seed_workdirs)
-        ]
+        self.logs = []
+        try:
+            for k, where in enumerate(run.seed_workdirs):
+                context = LogContext(
+                    where, resolve.seed_config(self.cfg, k), run.workdir, resume_step, self.progress.write
+                )
+                extra = [TerminalLogger(self.progress)] if k == 0 else []
+                self.logs.append(RunLoggers(context, self.cfg["loggers"], extra))
+        except BaseException:
+            for logs in self.logs:
+                logs.close()
+            self.progress.close()
+            raise
         learner = self.state.agent.learner
         self.guard = FinitenessGuard(getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"])
         self.stop_signal: str | None = None
@@ -300,6 +308,8 @@ class _Trainer:
                 video.record(env, actor, path, episodes=1, height=height, width=width)
             except Exception as error:  # noqa: BLE001 - a lost video must not cost the run.
                 self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
+                continue
+            self.logs[k].write_video(path, step)
 
 
 def _saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:

@@ -228,6 +228,6 @@ def test_cli_bad_input_is_one_line_and_nonzero(override, fragment):
     "value,shown", [(0.0211, "0.0211"), (0.0, "0"), (23.08, "23.1"), (-5.43, "-5.43"), (823.4, "823"), (1234.6, "1235")]
 )
 def test_the_terminal_shows_returns_to_three_significant_figures(value, shown):
-    from launch.progress import significant
+    from launch.loggers.terminal import significant
 
     assert significant(value) == shown  # 0.0211 printed as 0.0 looked like broken learning.

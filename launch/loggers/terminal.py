@@ -6,7 +6,7 @@ import sys
 from collections.abc import Mapping
 from typing import Any
 
-from launch.loggers import Logger
+from launch.loggers.base import Logger
 
 
 def significant(x: float) -> str:
@@ -46,14 +46,13 @@ class Progress:
 
 
 class TerminalLogger(Logger):
-    """A stream shown on the terminal: `eval` rows as a line each, `train` rows in the bar's postfix."""
+    """The first seed's rows on the terminal: `eval` rows as a line each, `train` rows in the bar's postfix."""
 
-    def __init__(self, progress: Progress, label: str):
+    def __init__(self, progress: Progress):
         self._progress = progress
-        self._label = label
 
-    def write(self, row: Mapping[str, Any]) -> None:
-        if self._label == "eval":
+    def write(self, stream: str, row: Mapping[str, Any]) -> None:
+        if stream == "eval":
             mean, std = float(row["eval_return_mean"]), float(row["eval_return_std"])
             self._progress.show(eval=significant(mean))
             self._progress.write(f"step {row['step']}: eval return {significant(mean)} ± {significant(std)}")
