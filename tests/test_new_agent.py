@@ -1,4 +1,5 @@
-"""Adding an agent is a folder under `agents/` plus one registry line, as WORKSPACE.md says.
+"""Adding an agent (a folder under `agents/`) or a logger (a file in `launch/loggers/`) is that plus one
+registry line, as WORKSPACE.md says.
 
 A copy of the project gains `agents/toy/` (a deterministic-policy actor-critic with
 its own config field and its own policy class) and one line in `agents/registry.py`;
@@ -140,3 +141,54 @@ def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(projec
     )
     assert video.returncode == 0, video.stderr
     assert os.path.getsize(out) > 0
+
+
+LINES_LOGGER = '''
+import os
+
+from launch.loggers.base import STREAMS, Logger
+
+
+class Lines(Logger):
+    """`<stream>.lines` in the seed's metrics folder: `step=<step> return=<...>` per row."""
+
+    def __init__(self, context):
+        folder = os.path.join(context.workdir, "metrics")
+        self._files = {s: open(os.path.join(folder, f"{s}.lines"), "a") for s in STREAMS}
+
+    def write(self, stream, row):
+        self._files[stream].write(f"step={row['step']}\\n")
+        self._files[stream].flush()
+
+    def close(self):
+        for f in self._files.values():
+            f.close()
+'''
+
+
+def test_a_logger_added_from_outside_sees_every_step_once_across_a_kill(project_with_toy, tmp_path):
+    from tests.fakes import kill_at_checkpoint
+
+    project = project_with_toy
+    (project / "launch" / "loggers" / "lines.py").write_text(LINES_LOGGER)
+    registry = project / "launch" / "loggers" / "run_loggers.py"
+    anchor = '    "jsonl": "launch.loggers.jsonl:JSONLines",\n'
+    text = registry.read_text()
+    assert anchor in text
+    registry.write_text(text.replace(anchor, anchor + '    "lines": "launch.loggers.lines:Lines",\n'))
+    workdir = str(tmp_path / "lines-run")
+    flags = ["agent.name=toy", "num_steps=600", "checkpoint_every=200", "eval_every=100", "progress=False"]
+    flags += [f"workdir={workdir}", "loggers=('csv', 'lines')"]
+    cmd = [sys.executable, "launch/run.py", "--config=configs/smoke.py", *(f"--config.{f}" for f in flags)]
+    cwd = os.getcwd()
+    os.chdir(project)
+    try:
+        kill_at_checkpoint(cmd, workdir, 200)
+    finally:
+        os.chdir(cwd)
+    done = _run(project, *cmd[1:])
+    assert done.returncode == 0, done.stderr
+    for stream, every in (("train", 50), ("eval", 100)):
+        with open(os.path.join(workdir, "metrics", f"{stream}.lines")) as f:
+            steps = [int(line.split("=")[1]) for line in f]
+        assert steps == list(range(every, 601, every)), stream  # Each step once, though the run was killed.
