@@ -111,19 +111,15 @@ def _coerce(name: str, value: Any, hint) -> Any:
 
 
 @dataclasses.dataclass(frozen=True)
-class ActorCriticConfig(AgentConfig):
-    """The fields of a tanh-Gaussian actor with twin critics (SSPG, SAC); defaults follow the authors' code.
+class OffPolicyConfig(AgentConfig):
+    """The fields every off-policy actor-critic has (SSPG, SAC, TD3); defaults follow the authors' code.
 
     Attributes:
       hidden: hidden layer sizes of the policy and of each critic.
-      actor_lr, critic_lr, alpha_lr: Adam learning rates of the policy, the critics, log alpha.
+      actor_lr, critic_lr: Adam learning rates of the policy and the critics.
       batch_size: transitions per update.
       gamma: the discount factor.
-      tau: Polyak rate of the target critics, `target <- tau * online + (1 - tau) * target`.
-      alpha: the temperature (the initial one when tuned).
-      tune_alpha: learn alpha toward `target_entropy` (None: -|A|).
-      log_std_bound: "clamp", log-std cut to [-20, 2] (the authors' code; its gradient is zero
-        outside), or "tanh", squashed smoothly into that range (SpinningUp, pytorch_sac).
+      tau: Polyak rate of the targets, `target <- tau * online + (1 - tau) * target`.
       n_step: transitions span this many steps (the adder's n-step return).
       replay_size: replay capacity in observation slots.
       min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
@@ -133,34 +129,22 @@ class ActorCriticConfig(AgentConfig):
     hidden: tuple[int, ...] = (256, 256)
     actor_lr: float = 3e-4
     critic_lr: float = 3e-4
-    alpha_lr: float = 3e-4
     batch_size: int = 256
     gamma: float = 0.99
     tau: float = 0.005
-    alpha: float = 0.2
-    tune_alpha: bool = False
-    target_entropy: float | None = None
-    log_std_bound: str = "clamp"
     n_step: int = 1
     replay_size: int = 1_000_000
     min_replay: int = 256
     updates_per_step: float = 1.0
 
-    LOG_STD_BOUNDS: ClassVar[tuple[str, ...]] = ("clamp", "tanh")
-
     def validate(self) -> None:
         super().validate()
         check(all(h > 0 for h in self.hidden), "hidden", "positive layer sizes, e.g. (256, 256)", self.hidden)
-        for name in ("actor_lr", "critic_lr", "alpha_lr"):
+        for name in ("actor_lr", "critic_lr"):
             value = getattr(self, name)
             check(finite(value) and value > 0, name, "a finite number > 0", value)
         check(finite(self.gamma) and 0 <= self.gamma <= 1, "gamma", "in [0, 1]", self.gamma)
         check(finite(self.tau) and 0 < self.tau <= 1, "tau", "in (0, 1]", self.tau)
-        check(finite(self.alpha) and self.alpha >= 0, "alpha", "a finite number >= 0", self.alpha)
-        check(self.alpha > 0 or not self.tune_alpha, "alpha", "> 0 when tune_alpha (it is learned in log space)", 0)
-        te = self.target_entropy
-        check(te is None or finite(te), "target_entropy", "a finite number or None (-|A|)", te)
-        check_choice("log_std_bound", self.log_std_bound, self.LOG_STD_BOUNDS)
         check(self.batch_size >= 1, "batch_size", ">= 1", self.batch_size)
         check(self.replay_size >= 2, "replay_size", ">= 2", self.replay_size)
         if self.batch_size > self.replay_size:
@@ -177,3 +161,36 @@ class ActorCriticConfig(AgentConfig):
             "a finite number > 0 (e.g. 1, or 0.5 for every other step)",
             ups,
         )
+
+
+@dataclasses.dataclass(frozen=True)
+class MaxEntropyConfig(OffPolicyConfig):
+    """What a maximum-entropy agent adds (SSPG, SAC): a tanh-Gaussian policy and a temperature.
+
+    Attributes:
+      alpha: the temperature (the initial one when tuned).
+      alpha_lr: Adam learning rate of log alpha.
+      tune_alpha: learn alpha toward `target_entropy` (None: -|A|).
+      log_std_bound: "clamp", log-std cut to [-20, 2] (the authors' code; its gradient is zero
+        outside), or "tanh", squashed smoothly into that range (SpinningUp, pytorch_sac).
+    """
+
+    alpha: float = 0.2
+    alpha_lr: float = 3e-4
+    tune_alpha: bool = False
+    target_entropy: float | None = None
+    log_std_bound: str = "clamp"
+
+    LOG_STD_BOUNDS: ClassVar[tuple[str, ...]] = ("clamp", "tanh")
+
+    def validate(self) -> None:
+        super().validate()
+        check(finite(self.alpha_lr) and self.alpha_lr > 0, "alpha_lr", "a finite number > 0", self.alpha_lr)
+        check(finite(self.alpha) and self.alpha >= 0, "alpha", "a finite number >= 0", self.alpha)
+        check(self.alpha > 0 or not self.tune_alpha, "alpha", "> 0 when tune_alpha (it is learned in log space)", 0)
+        te = self.target_entropy
+        check(te is None or finite(te), "target_entropy", "a finite number or None (-|A|)", te)
+        check_choice("log_std_bound", self.log_std_bound, self.LOG_STD_BOUNDS)
+
+
+ActorCriticConfig = MaxEntropyConfig  # Its name before TD3: what SSPG and SAC share.

@@ -16,7 +16,20 @@ import numpy as np
 
 
 class Policy(Protocol):
-    """What an actor acts with: a torch module with `act` (see `agents/networks.py`)."""
+    """What an actor acts with: a torch module of K seeds' members (see `agents/networks.py`).
+
+    `OffPolicyLearner` refuses a policy without `act`, `parameters` or the right `num_seeds` when
+    the agent is built (`agents.learning.check_policy`), in one line.
+
+    Attributes:
+      num_seeds: K, the members of its ensemble (an evaluation actor of one seed, and a video of
+        seed k, act through all K).
+      noise: one `torch.Generator` per seed, set by the learner: every random draw of seed k
+        (sampling, exploration noise) comes from `noise[k]`, so seeds stay independent in a group.
+    """
+
+    num_seeds: int
+    noise: list | None
 
     def act(self, obs, deterministic: bool):
         """One action in [-1, 1] per seed, `[K, A]`, for `obs [K, D]` (tensors): the mean action when deterministic."""

@@ -1,7 +1,8 @@
-"""What SSPG and SAC learners share: networks, optimizers, temperature, target updates.
+"""What off-policy learners share: networks, optimizers, target updates; and the temperature of SSPG and SAC.
 
-A subclass writes its `update(batch)` as the algorithm reads in its paper, calling
-the steps here; see `agents/sspg/learner.py` and `agents/sac/learner.py`.
+`OffPolicyLearner` is any off-policy actor-critic (TD3 is one); `MaxEntropyLearner` adds
+alpha. A subclass writes its `update(batch)` as the algorithm reads in its paper, calling
+the steps here; see `agents/sspg/learner.py`, `agents/sac/learner.py`, `agents/td3/learner.py`.
 
 A learner trains K independent seeds at once: every network, alpha and batch carries
 a leading seed axis, and each loss is the sum over seeds of that seed's loss, so each
@@ -17,7 +18,7 @@ from typing import Any
 
 import torch
 
-from agents.config import ActorCriticConfig
+from agents.config import MaxEntropyConfig, OffPolicyConfig
 from agents.core import Learner
 from agents.networks import LOG_STD_MAX, TanhGaussianPolicy, TwinCritic, init_generators
 from agents.optim import LeanAdam
@@ -25,15 +26,23 @@ from agents.precision import autocast
 from agents.replay import Batch, ReplayBuffer
 
 
-class ActorCriticLearner(Learner, abc.ABC):
-    """A tanh-Gaussian policy, twin critics with Polyak targets and a temperature alpha."""
+class OffPolicyLearner(Learner, abc.ABC):
+    """What every off-policy actor-critic has: a policy, twin critics with a Polyak target, their optimizers.
+
+    Its state is registered, not written out: `register(name, obj)` puts a module, an optimizer, a
+    tensor or a list of generators into `state_dict` and `load_state_dict` under `name`;
+    `learned(tensor)` adds a tensor to `tensors()`, which the finiteness guard checks; and
+    `add_target(module)` makes a frozen copy that `update_targets` moves toward it by Polyak
+    averaging (the critic's is made here; TD3 adds its target policy the same way). A subclass
+    writes `update(batch)` from the steps below, in its paper's order.
+    """
 
     def __init__(
         self,
         obs_dim: int,
         action_dim: int,
         replay: ReplayBuffer,
-        config: ActorCriticConfig,
+        config: OffPolicyConfig,
         device: str | torch.device = "cpu",
         *,
         seeds: tuple[int, ...] = (0,),
@@ -51,38 +60,41 @@ class ActorCriticLearner(Learner, abc.ABC):
         self.device = torch.device(device)
         self.replay = replay
         self.num_seeds = len(seeds)
+        self.action_dim = action_dim
         self.batch_size = config.batch_size
         self.gamma = config.gamma
         self.tau = config.tau
         self.autocast = autocast(self.device, precision)
+        self._state: dict[str, Any] = {}
+        self._learned: list[torch.Tensor] = []
+        self._polyak: tuple[list[torch.Tensor], list[torch.Tensor]] = ([], [])
         generators = init_generators(seeds)
         self.policy = self.make_policy(obs_dim, action_dim, config, self.num_seeds, generators).to(self.device)
+        check_policy(self.policy, self.num_seeds)
         self.critic = TwinCritic(obs_dim, action_dim, config.hidden, num_seeds=self.num_seeds, generators=generators)
         self.critic = self.critic.to(self.device)
-        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         # Each seed's sampling noise from its own generator, seeded from its own stream; the
-        # policy draws from them (a policy class of another agent may ignore them).
+        # policy draws from them, so seeds stay independent whatever the group.
         self.noise = [
             torch.Generator(self.device).manual_seed(int(torch.randint(2**62, (), generator=g))) for g in generators
         ]
         self.policy.noise = self.noise
         self.actor_optimizer = LeanAdam(self.policy.parameters(), config.actor_lr, self.device)
         self.critic_optimizer = LeanAdam(self.critic.parameters(), config.critic_lr, self.device)
-        self.tune_alpha = config.tune_alpha
-        te = config.target_entropy
-        self.target_entropy = float(-action_dim if te is None else te)
-        alpha = torch.full((self.num_seeds,), float(config.alpha), device=self.device)
-        self.log_alpha = alpha.log().requires_grad_(config.tune_alpha)  # [K]: each seed's own.
-        self.alpha_optimizer = LeanAdam([self.log_alpha], config.alpha_lr, self.device) if config.tune_alpha else None
+        self.register("policy", self.policy, learned=True)
+        self.register("critic", self.critic, learned=True)
+        self.target_critic = self.add_target("target_critic", self.critic)
+        self.register("actor_optimizer", self.actor_optimizer)
+        self.register("critic_optimizer", self.critic_optimizer)
+        self.register("noise", self.noise)
         self._critic_params = list(self.critic.parameters())
-        self._target_params = list(self.target_critic.parameters())
         self.num_updates = 0
 
     @classmethod
     def make_policy(
-        cls, obs_dim: int, action_dim: int, config: ActorCriticConfig, num_seeds: int = 1, generators=None
+        cls, obs_dim: int, action_dim: int, config: OffPolicyConfig, num_seeds: int = 1, generators=None
     ) -> torch.nn.Module:
-        """The policy network of K seeds for `config`; a learner with another policy class overrides this.
+        """The policy network of K seeds for `config` (a `Policy`: `act`, `num_seeds`, `noise`).
 
         Its `state_dict` tensors carry the seed axis first (`networks.seed_slice` takes one seed's).
         """
@@ -93,16 +105,56 @@ class ActorCriticLearner(Learner, abc.ABC):
         """The policy's weights inside what `state_dict` returned."""
         return state["policy"]
 
-    def tensors(self) -> list[torch.Tensor]:
-        """Every learned tensor (networks, targets, alpha), for the finiteness guard."""
-        nets = (self.policy, self.critic, self.target_critic)
-        # A fixed alpha of 0 has log alpha = -inf by design; only a learned one can diverge.
-        return [p for net in nets for p in net.parameters()] + ([self.log_alpha] if self.tune_alpha else [])
+    # --- Registration: what the checkpoint holds and the guard checks ------------------
 
-    @property
-    def alpha(self) -> torch.Tensor:
-        """Each seed's temperature, `[K]`, detached: losses treat it as a constant."""
-        return self.log_alpha.detach().exp()
+    def register(self, name: str, obj: Any, *, learned: bool = False) -> None:
+        """Puts `obj` (a module, an optimizer, a tensor, generators) into the learner's state as `name`.
+
+        With `learned`, its tensors (a module's parameters, or the tensor) go to `tensors()` as well.
+        """
+        if name in self._state:
+            raise ValueError(f"{type(self).__name__} registers {name!r} twice.")
+        self._state[name] = obj
+        if learned:
+            self._learned += list(obj.parameters()) if isinstance(obj, torch.nn.Module) else [obj]
+
+    def add_target(self, name: str, module: torch.nn.Module) -> torch.nn.Module:
+        """A frozen copy of `module`, registered as `name`, that `update_targets` moves toward it."""
+        target = copy.deepcopy(module).requires_grad_(False)
+        self.register(name, target, learned=True)
+        self._polyak[0].extend(target.parameters())
+        self._polyak[1].extend(module.parameters())
+        return target
+
+    def tensors(self) -> list[torch.Tensor]:
+        """Every learned tensor (networks, targets, a learned alpha), for the finiteness guard."""
+        return list(self._learned)
+
+    def state_dict(self) -> dict[str, Any]:
+        state: dict[str, Any] = {}
+        for name, obj in self._state.items():
+            if isinstance(obj, torch.Tensor):
+                state[name] = obj.detach().clone()
+            elif isinstance(obj, list):  # Generators.
+                state[name] = [g.get_state() for g in obj]
+            else:
+                state[name] = obj.state_dict()
+        state["num_updates"] = self.num_updates
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for name, obj in self._state.items():
+            if isinstance(obj, torch.Tensor):
+                with torch.no_grad():
+                    obj.copy_(state[name])
+            elif isinstance(obj, list):
+                for g, saved in zip(obj, state[name]):
+                    g.set_state(saved)
+            else:
+                obj.load_state_dict(state[name])
+        self.num_updates = int(state["num_updates"])
+
+    # --- The steps an update is written from ---------------------------------------
 
     def step(self) -> dict[str, Any]:
         """One update of every seed; metrics are `[K]` tensors, seed k's at index k."""
@@ -112,9 +164,7 @@ class ActorCriticLearner(Learner, abc.ABC):
 
     @abc.abstractmethod
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One update of critics, actor, temperature and targets from `batch` (`[K, B, ...]`)."""
-
-    # --- The steps an update is written from ---------------------------------------
+        """One update of critics, actor and targets from `batch` (`[K, B, ...]`)."""
 
     def critic_step(self, loss: torch.Tensor) -> None:
         """One Adam step on the critics for the per-seed losses `[K]` (their sum: each seed's gradient is its own)."""
@@ -128,16 +178,50 @@ class ActorCriticLearner(Learner, abc.ABC):
         loss.sum().backward()
         self.actor_optimizer.step()
 
-    def frozen_critic_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """`min_j Q_j(s, a)`, `[K, *batch]`, for the actor: gradients reach `action`, not the critic weights."""
+    def frozen_critic(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Each critic's `Q_j(s, a)`, `[K, J, *batch]`, for the actor: gradients reach `action`, not the critics."""
         for p in self._critic_params:
             p.requires_grad_(False)
         try:
             with self.autocast():
-                return self.critic(obs, action).min(1).values
+                return self.critic(obs, action)
         finally:
             for p in self._critic_params:
                 p.requires_grad_(True)
+
+    def frozen_critic_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """`min_j Q_j(s, a)`, `[K, *batch]` (SSPG's and SAC's actor): `frozen_critic`'s minimum over critics."""
+        return self.frozen_critic(obs, action).min(1).values
+
+    @torch.no_grad()
+    def update_targets(self) -> None:
+        """Polyak averaging `target <- tau * online + (1 - tau) * target` of every target, in one fused op."""
+        torch._foreach_lerp_(self._polyak[0], self._polyak[1], self.tau)
+
+
+class MaxEntropyLearner(OffPolicyLearner):
+    """An off-policy learner with a temperature alpha, fixed or tuned toward a target entropy (SSPG, SAC)."""
+
+    config: MaxEntropyConfig
+
+    def __init__(self, obs_dim: int, action_dim: int, replay: ReplayBuffer, config: MaxEntropyConfig, *args, **kw):
+        super().__init__(obs_dim, action_dim, replay, config, *args, **kw)
+        self.tune_alpha = config.tune_alpha
+        te = config.target_entropy
+        self.target_entropy = float(-action_dim if te is None else te)
+        alpha = torch.full((self.num_seeds,), float(config.alpha), device=self.device)
+        self.log_alpha = alpha.log().requires_grad_(config.tune_alpha)  # [K]: each seed's own.
+        # A fixed alpha of 0 has log alpha = -inf by design; only a learned one can diverge.
+        self.register("log_alpha", self.log_alpha, learned=config.tune_alpha)
+        self.alpha_optimizer = None
+        if config.tune_alpha:
+            self.alpha_optimizer = LeanAdam([self.log_alpha], config.alpha_lr, self.device)
+            self.register("alpha_optimizer", self.alpha_optimizer)
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        """Each seed's temperature, `[K]`, detached: losses treat it as a constant."""
+        return self.log_alpha.detach().exp()
 
     def alpha_step(self, entropy: torch.Tensor) -> None:
         """Moves alpha so that the entropy approaches `target_entropy` (SAC's J(alpha))."""
@@ -148,41 +232,25 @@ class ActorCriticLearner(Learner, abc.ABC):
         loss.backward()
         self.alpha_optimizer.step()
 
-    @torch.no_grad()
-    def update_targets(self) -> None:
-        """Polyak averaging `target <- tau * online + (1 - tau) * target`, in one fused op."""
-        torch._foreach_lerp_(self._target_params, self._critic_params, self.tau)
 
-    # --- Checkpoints ---------------------------------------------------------------
+ActorCriticLearner = MaxEntropyLearner  # Its name before TD3: what SSPG and SAC share.
 
-    def state_dict(self) -> dict[str, Any]:
-        state = {
-            "policy": self.policy.state_dict(),
-            "critic": self.critic.state_dict(),
-            "target_critic": self.target_critic.state_dict(),
-            "actor_optimizer": self.actor_optimizer.state_dict(),
-            "critic_optimizer": self.critic_optimizer.state_dict(),
-            "log_alpha": self.log_alpha.detach().clone(),
-            "noise": [g.get_state() for g in self.noise],
-            "num_updates": self.num_updates,
-        }
-        if self.alpha_optimizer is not None:
-            state["alpha_optimizer"] = self.alpha_optimizer.state_dict()
-        return state
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.policy.load_state_dict(state["policy"])
-        self.critic.load_state_dict(state["critic"])
-        self.target_critic.load_state_dict(state["target_critic"])
-        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
-        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
-        with torch.no_grad():
-            self.log_alpha.copy_(state["log_alpha"])
-        for g, noise_state in zip(self.noise, state["noise"]):
-            g.set_state(noise_state)
-        if self.alpha_optimizer is not None:
-            self.alpha_optimizer.load_state_dict(state["alpha_optimizer"])
-        self.num_updates = int(state["num_updates"])
+class PolicyContractError(TypeError):
+    """A policy lacks what the loop, video and render need; the message names what and where it is defined."""
+
+
+def check_policy(policy: Any, num_seeds: int) -> None:
+    """Refuses a policy that is not a `Policy` (`agents/core.py`) for `num_seeds` seeds, in one line."""
+    name = type(policy).__name__
+    for attribute, what in (("act", "act(obs [K, D], deterministic) -> [K, A]"), ("parameters", "a torch module")):
+        if not callable(getattr(policy, attribute, None)):
+            raise PolicyContractError(f"the policy {name} has no {attribute}: a Policy needs {what} (agents/core.py).")
+    if getattr(policy, "num_seeds", None) != num_seeds:
+        raise PolicyContractError(
+            f"the policy {name} has num_seeds={getattr(policy, 'num_seeds', None)!r} for a group of {num_seeds}: "
+            "a Policy keeps num_seeds, the K of its ensemble (agents/core.py); videos and render need it."
+        )
 
 
 def per_seed_mean(x: torch.Tensor) -> torch.Tensor:

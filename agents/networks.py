@@ -166,12 +166,7 @@ class TanhGaussianPolicy(nn.Module):
 
     def standard_normal(self, shape: Sequence[int], like: torch.Tensor) -> torch.Tensor:
         """Standard normal noise `[K, ...]`, seed k's from its own generator."""
-        if self.noise is None:
-            return torch.randn(shape, dtype=like.dtype, device=like.device)
-        eps = torch.empty(shape, dtype=like.dtype, device=like.device)
-        for k, generator in enumerate(self.noise):
-            eps[k].normal_(generator=generator)
-        return eps
+        return seeded_normal(shape, self.noise, like)
 
     def forward(self, obs: torch.Tensor, num_samples: int = 1, with_log_prob: bool = True) -> PolicyOutput:
         """Reparameterised samples `a = tanh(mu + sigma * eps)` at `obs [K, M, D]`, with their log-densities.
@@ -196,6 +191,50 @@ class TanhGaussianPolicy(nn.Module):
         if deterministic:
             return torch.tanh(mu[:, 0])
         return torch.tanh(mu + log_std.exp() * self.standard_normal(mu.shape, mu))[:, 0]
+
+
+def seeded_normal(shape: Sequence[int], generators: Sequence[torch.Generator] | None, like: torch.Tensor):
+    """Standard normal noise `[K, ...]` like `like`, seed k's from `generators[k]` (torch's global RNG if None)."""
+    if generators is None:
+        return torch.randn(shape, dtype=like.dtype, device=like.device)
+    eps = torch.empty(shape, dtype=like.dtype, device=like.device)
+    for k, generator in enumerate(generators):
+        eps[k].normal_(generator=generator)
+    return eps
+
+
+class DeterministicPolicy(nn.Module):
+    """K deterministic policies `tanh(f(s))` in [-1, 1]; acting adds Gaussian exploration noise (TD3).
+
+    The noise of seed k comes from `noise[k]` (the learner's generators) when set.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        action_dim: int,
+        hidden: tuple[int, ...] = (256, 256),
+        exploration_noise: float = 0.1,
+        num_seeds: int = 1,
+        generators: Sequence[torch.Generator] | None = None,
+    ):
+        super().__init__()
+        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, action_dim], generators)
+        self.num_seeds = num_seeds
+        self.exploration_noise = exploration_noise
+        self.noise: list[torch.Generator] | None = None
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Actions `[K, M, A]` at `obs [K, M, D]`, in the weights' precision."""
+        return torch.tanh(self.net(obs))
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """One action per seed for `obs [K, D]`, `[K, A]`: `tanh(f(s))`, plus clipped noise unless deterministic."""
+        action = self(obs.unsqueeze(1))[:, 0]
+        if deterministic or self.exploration_noise == 0:
+            return action
+        return (action + self.exploration_noise * seeded_normal(action.shape, self.noise, action)).clamp(-1.0, 1.0)
 
 
 def seed_slice(state: dict[str, Any], index: int) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from agents.config import AgentConfig, AgentConfigError
 AGENTS: dict[str, str] = {
     "sspg": "agents.sspg.config:SSPGConfig",
     "sac": "agents.sac.config:SACConfig",
+    "td3": "agents.td3.config:TD3Config",
 }
 
 

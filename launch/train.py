@@ -22,6 +22,7 @@ import torch
 import agents
 import environments
 from agents.core import Actor
+from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
 from launch import checkpoints, resolve
@@ -126,14 +127,17 @@ def setup(config) -> Run:
         if cfg["threads"] > 0:
             torch.set_num_threads(cfg["threads"])
         torch.manual_seed(cfg["seed"])
-        agent = agents.make_agent(
-            resolve.agent_config(cfg),
-            envs[0],
-            seeds=cfg["seeds"],
-            start_steps=cfg["start_steps"],
-            device=cfg["device"],
-            precision=cfg["precision"],
-        )
+        try:
+            agent = agents.make_agent(
+                resolve.agent_config(cfg),
+                envs[0],
+                seeds=cfg["seeds"],
+                start_steps=cfg["start_steps"],
+                device=cfg["device"],
+                precision=cfg["precision"],
+            )
+        except PolicyContractError as error:
+            raise ConfigError(f"agent.name={cfg['agent']['name']!r}: {error}") from None
         loop = agents.EnvironmentLoop(envs, agent)
         state = RunState(cfg, agent, envs, eval_envs, loop, Schedule.start(cfg), Clock())
         if latest is not None:

@@ -19,6 +19,8 @@ from agents.sac.config import SACConfig
 from agents.sac.learner import SACLearner
 from agents.sspg.config import SSPGConfig
 from agents.sspg.learner import SSPGLearner
+from agents.td3.config import TD3Config
+from agents.td3.learner import TD3Learner
 from launch import checkpoints
 from launch.loggers import read_rows
 from launch.train import ConfigError, train
@@ -30,6 +32,7 @@ LEARNERS = {
     "sspg": (SSPGLearner, SSPGConfig, {"num_action_samples": 3, "tune_alpha": True}),
     "sspg-authors": (SSPGLearner, SSPGConfig, {"actor_gradient": "authors_code", "entropy_estimator": "gaussian"}),
     "sac": (SACLearner, SACConfig, {}),
+    "td3": (TD3Learner, TD3Config, {"policy_delay": 2}),
 }
 
 
@@ -55,7 +58,10 @@ def _seed_part(learner, k):
     """Seed k's learned tensors: policy members [K, ...], critic members [K * 2, ...], alpha [K]."""
     out = [p[k] for p in learner.policy.parameters()]
     out += [p[2 * k : 2 * k + 2] for net in (learner.critic, learner.target_critic) for p in net.parameters()]
-    out += [learner.log_alpha[k]]
+    if hasattr(learner, "target_policy"):
+        out += [p[k] for p in learner.target_policy.parameters()]
+    if hasattr(learner, "log_alpha"):
+        out += [learner.log_alpha[k]]
     for opt in (learner.actor_optimizer, learner.critic_optimizer):
         for p in opt.param_groups[0]["params"]:
             state = opt.state[p]

@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 from typing import ClassVar
 
-from agents.config import ActorCriticConfig
+from agents.config import MaxEntropyConfig
 
 
 @dataclasses.dataclass(frozen=True)
-class SACConfig(ActorCriticConfig):
-    """SAC's hyperparameters (Haarnoja et al. 2018, v2): `ActorCriticConfig`'s, alpha tuned."""
+class SACConfig(MaxEntropyConfig):
+    """SAC's hyperparameters (Haarnoja et al. 2018, v2): `MaxEntropyConfig`'s, alpha tuned."""
 
     alpha: float = 1.0
     tune_alpha: bool = True

@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 from typing import ClassVar
 
-from agents.config import ActorCriticConfig, check, check_choice
+from agents.config import MaxEntropyConfig, check, check_choice
 
 
 @dataclasses.dataclass(frozen=True)
-class SSPGConfig(ActorCriticConfig):
-    """SSPG's hyperparameters; the shared ones are `ActorCriticConfig`'s.
+class SSPGConfig(MaxEntropyConfig):
+    """SSPG's hyperparameters; the shared ones are `MaxEntropyConfig`'s.
 
     Attributes:
       num_action_samples: N of eq. 13-15, policy samples per state (authors' code: 1).
