@@ -126,3 +126,17 @@ def test_td3_has_no_temperature_and_its_own_fields_are_checked():
         TD3Config(policy_delay=0)
     with pytest.raises(AgentConfigError, match="agent.noise_clip must be a finite number >= 0"):
         TD3Config(noise_clip=float("nan"))
+
+
+def test_td3_trains_from_the_command_line_into_a_folder_that_names_it_and_records_videos(tmp_path, monkeypatch):
+    import os
+
+    from launch.train import train
+    from tests.fakes import smoke_config
+
+    monkeypatch.chdir(tmp_path)
+    config = smoke_config(tmp_path, num_steps=200, eval_every=100, video_every=200, **{"agent.name": "td3"})
+    config.workdir = ""
+    summary = train(config)
+    assert os.path.basename(summary["workdir"]).startswith("smoke-td3-dmc_cartpole-swingup-seed0-")
+    assert os.path.getsize(os.path.join(summary["workdir"], "videos", "step-200.mp4")) > 0
