@@ -401,6 +401,17 @@ def main() -> None:
         "dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500` (and `--agent sac` for SAC). "
         "Logs: `benchmarks/results/learn_bf16/`.",
     )
+    parts += _learning(
+        "learn_td3",
+        "### TD3, the third agent, against the same bars",
+        "TD3 (`agents/td3/`, Fujimoto et al.'s defaults: exploration noise 0.1, target smoothing 0.2 clipped "
+        "at 0.5, policy and targets every 2 updates) with lr 1e-3 for actor and critic as the runs above, all "
+        "else default, 3 seeds trained as one group, float32. Regenerate: `python benchmarks/learn.py --env "
+        "gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 --eval-every 2000 --agent td3 --seeds 0 1 2 "
+        "--set actor_lr=1e-3 critic_lr=1e-3 --group --out benchmarks/results/learn_td3` and the same with "
+        "`--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`. "
+        "Logs: `benchmarks/results/learn_td3/`.",
+    )
     parts += _dmc100k()
     fidelity = os.path.join(RESULTS, "fidelity")
     if os.path.isdir(fidelity):

@@ -104,7 +104,7 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     config.device = "cpu"
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
     config.progress = True  # A progress bar when stderr is a terminal.
-    # Where each seed's rows go (launch/loggers/): "csv" (always), "tensorboard", "jsonl", "wandb".
+    # Where each seed's rows go: names of launch/loggers/run_loggers.py:LOGGERS ("csv" always among them).
     config.loggers = ("csv", "tensorboard")
     # A label of the agent's variant, in plots and tables (`sspg:official`): the preset that set
     # its fields, or a name of yours (`--config.variant=my-ablation`); empty for an agent's defaults.

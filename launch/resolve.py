@@ -94,7 +94,7 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         which = f"seed{seeds[0]}" if len(seeds) == 1 else f"seeds{seeds[0]}-{seeds[-1]}"
         label, agent = cfg["name"], cfg["agent"]["name"]
         if agent != "sspg" and not cfg.get("variant") and not label.endswith(f"-{agent}"):
-            label = f"{label}-{agent}"  # `--config.agent.name=td3` on a config of SSPG's: the folder says td3.
+            label = f"{label}-{agent}"  # `--config.agent.name=sac` on a config of SSPG's: the folder says sac.
         cfg["workdir"] = os.path.join("runs", f"{label}-{cfg['env'].replace(':', '_')}-{which}-{stamp}")
     check_workdir(cfg["workdir"])
     return cfg

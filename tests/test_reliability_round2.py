@@ -375,3 +375,34 @@ def test_dmc_reset_is_checked_too(monkeypatch):
     monkeypatch.setattr(dmc.DMCEnvironment, "_reset_task", lambda self: original(self) * np.nan)
     with pytest.raises(environments.NonFiniteStep, match="non-finite observation .* at step 0"):
         env.reset()
+
+
+@pytest.mark.parametrize(
+    "damage",
+    ["none", "record", "record steps short", "group config", "seed config", "seed eval.csv", "eval rows short"],
+)
+def test_a_cell_is_finished_only_when_its_record_config_and_evaluations_agree(tmp_path, damage):
+    from launch.sweep_grid import Cell, finished
+
+    cell = Cell("dmc:walker-walk", "sspg", (0, 1), str(tmp_path / "cell"), {"num_steps": 2000})
+    (tmp_path / "cell").mkdir()
+    (tmp_path / "cell" / "config.json").write_text("{}")
+    (tmp_path / "cell" / "cell.json").write_text(json.dumps({"steps": 2000, "last_eval": []}))
+    for seed in (0, 1):
+        run = fake_run(tmp_path / "cell", "dmc:walker-walk", "sspg", seed, [1.0, 2.0])
+        run.rename(tmp_path / "cell" / f"seed{seed}")
+    where = tmp_path / "cell"
+    if damage == "record":
+        (where / "cell.json").unlink()
+    elif damage == "record steps short":
+        (where / "cell.json").write_text(json.dumps({"steps": 1000}))
+    elif damage == "group config":
+        (where / "config.json").unlink()
+    elif damage == "seed config":
+        (where / "seed1" / "config.json").unlink()
+    elif damage == "seed eval.csv":
+        (where / "seed0" / "metrics" / "eval.csv").unlink()
+    elif damage == "eval rows short":
+        path = where / "seed1" / "metrics" / "eval.csv"
+        path.write_text(path.read_text().rsplit("2000,", 1)[0])
+    assert (finished(cell) is not None) == (damage == "none")

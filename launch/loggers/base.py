@@ -48,7 +48,7 @@ class Logger(abc.ABC):
 
     @classmethod
     def requirement(cls) -> str | None:
-        """None when the logger can run here; else what to install, e.g. "pip install wandb"."""
+        """None when the logger can run here; else what to install, e.g. "pip install <package>"."""
         return None
 
     @abc.abstractmethod
