@@ -109,15 +109,18 @@ def _reading(verdicts, shares, scores, envs, norm: float, step: int) -> str:
         by = verdicts[question]
         if not by:
             continue
-        parts = [f"{k} on {', '.join(v)}" for k, v in sorted(by.items()) if k != "cannot tell apart"]
-        if "cannot tell apart" in by:
-            parts.append(f"cannot be told apart from it on {', '.join(by['cannot tell apart'])}")
+        words = {
+            "ahead": f"ahead of {sac}",
+            "behind": f"behind {sac}",
+            "cannot tell apart": f"indistinguishable from {sac}",
+        }
+        parts = [f"{words[k]} on {', '.join(by[k])}" for k in words if k in by]
         pairs = _pairs(scores, envs, sspg, sac)
         overall = ""
         if len(pairs) == len(envs):
             d = aggregate_difference(pairs, norm)
-            overall = f"; over all {len(envs)} tasks it is {verdict(d[1], d[2])} ({d[0]:+.3f} of {norm:g})"
-        sentences.append(f"With {question.split(':')[0][4:]}, {sspg} is {' and '.join(parts)} against {sac}{overall}.")
+            overall = f"; over all {len(envs)} tasks, {words[verdict(d[1], d[2])]} ({d[0]:+.3f}, returns / {norm:g})"
+        sentences.append(f"With {question.split(':')[0][4:]}, {sspg} is {'; '.join(parts)}{overall}.")
     if shares:
         sentences.append(
             "Of round 2's gap to SAC (where SSPG with alpha fixed at 0.2 was behind sac), the learned temperature "

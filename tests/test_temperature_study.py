@@ -34,8 +34,10 @@ def test_each_question_is_answered_by_its_pair_and_the_share_of_round_twos_gap()
     cartpole = next(line for line in text.splitlines() if line.startswith("| dmc:cartpole-swingup"))
     assert cartpole.rstrip().endswith("| - |")  # No gap, no share.
     assert "closes walker-walk 50%." in text
-    assert "With learned alpha, sspg is behind on walker-walk (-400)" in text
-    assert "cannot be told apart from it on cartpole-swingup" in text
+    assert (
+        "With learned alpha, sspg is behind sac on walker-walk (-400); indistinguishable from sac on cartpole" in text
+    )
+    assert "over all 2 tasks, " in text
     assert "Arms not yet" not in text
 
 
