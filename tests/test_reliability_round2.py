@@ -23,6 +23,7 @@ from launch.resolve import ConfigError
 from launch.train import EVAL_SEED_OFFSET, train
 from launch.workdir_lock import WorkdirLock
 from tests.fakes import fake_run, smoke_config
+from tests.test_sweep import _sweep_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SWEEP = os.path.join(ROOT, "launch", "sweep.py")
@@ -40,18 +41,6 @@ def _one_line(done, fragment, code=2):
     assert done.returncode == code, done.stdout + done.stderr
     assert len(lines) == 1 and lines[0].startswith("error:"), done.stderr
     assert fragment in lines[0], lines[0]
-
-
-def _sweep_file(tmp_path, name="sweep.py", body="", **fields):
-    values = {"base": "configs/smoke.py", "envs": ["dmc:cartpole-swingup"], "agents": ["sspg"], "seeds": [0]}
-    values.update(fields)
-    lines = "\n".join(f"    sweep.{k} = {v!r}" for k, v in values.items())
-    path = tmp_path / name
-    path.write_text(
-        f"from ml_collections import config_dict\n{body}\n\ndef get_config():\n"
-        f"    sweep = config_dict.ConfigDict()\n{lines}\n    return sweep\n"
-    )
-    return str(path)
 
 
 # --- Reproducible checkpoint bytes ------------------------------------------------------------
@@ -210,24 +199,20 @@ def test_a_rerun_of_a_finished_run_reports_its_evaluations_from_its_files(tmp_pa
 
 
 BAD_SWEEPS = [
-    ({"seeds": (0.5, 1.7)}, "", "sweep.seeds must be integers >= 0, got 0.5"),
-    ({"seeds": (0.2, 0.7)}, "", "sweep.seeds must be integers >= 0, got 0.2"),
-    ({"seeds": ("a", "b")}, "", "sweep.seeds must be integers >= 0, got 'a'"),
-    (
-        {"base": "BASE"},
-        "",
-        "sweep agent 'sspg': RuntimeError: the base config broke",
-    ),
+    ({"seeds": (0.5, 1.7)}, "sweep.seeds must be integers >= 0, got 0.5"),
+    ({"seeds": (0.2, 0.7)}, "sweep.seeds must be integers >= 0, got 0.2"),
+    ({"seeds": ("a", "b")}, "sweep.seeds must be integers >= 0, got 'a'"),
+    ({"base": "BASE"}, "sweep agent 'sspg': RuntimeError: the base config broke"),
 ]
 
 
-@pytest.mark.parametrize("fields,body,fragment", BAD_SWEEPS)
-def test_bad_sweeps_of_round_two_are_one_line(tmp_path, fields, body, fragment):
+@pytest.mark.parametrize("fields,fragment", BAD_SWEEPS)
+def test_bad_sweeps_of_round_two_are_one_line(tmp_path, fields, fragment):
     if fields.get("base") == "BASE":
         base = tmp_path / "broken_base.py"
         base.write_text("def get_config(variant='sspg'):\n    raise RuntimeError('the base config broke')\n")
         fields = {"base": str(base)}
-    done = _cli(SWEEP, f"--sweep={_sweep_file(tmp_path, body=body, **fields)}", f"--dir={tmp_path / 'out'}")
+    done = _cli(SWEEP, f"--sweep={_sweep_file(tmp_path, **fields)}", f"--dir={tmp_path / 'out'}")
     _one_line(done, fragment)
 
 

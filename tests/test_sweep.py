@@ -39,6 +39,18 @@ def _sweep_file(tmp_path, name="sweep.py", **fields):
     return str(path)
 
 
+def _table_page(directory, tmp_path):
+    """The page `eval/table.py` writes for a sweep's folder."""
+    table = subprocess.run(
+        [sys.executable, "eval/table.py", directory, "--out", str(tmp_path / "table")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert table.returncode == 0, table.stderr
+    return open(str(tmp_path / "table") + ".md").read()
+
+
 def _rows(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -337,14 +349,7 @@ def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_pa
     assert "seeds 0-1" in done.stdout
     for seed_dir in ("seeds0-1/seed0", "seeds0-1/seed1", "seed2"):
         assert len(_rows(os.path.join(cells, seed_dir, "metrics", "eval.csv"))) == 2
-    table = subprocess.run(
-        [sys.executable, "eval/table.py", directory, "--out", str(tmp_path / "table")],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
-    assert table.returncode == 0, table.stderr
-    assert re.search(r"\| sspg \| 3 \|", open(str(tmp_path / "table") + ".md").read())
+    assert re.search(r"\| sspg \| 3 \|", _table_page(directory, tmp_path))
     again = _sweep(f"--sweep={path}", f"--dir={directory}")
     assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
 
@@ -371,14 +376,7 @@ def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun
 
     assert alphas("sspg-fixed") and all(a == pytest.approx(0.2) for a in alphas("sspg-fixed"))
     assert alphas("sspg")[-1] != pytest.approx(1.0)  # Learned: it has moved from its initial value.
-    table = subprocess.run(
-        [sys.executable, "eval/table.py", directory, "--out", str(tmp_path / "table")],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
-    assert table.returncode == 0, table.stderr
-    page = open(str(tmp_path / "table") + ".md").read()
+    page = _table_page(directory, tmp_path)
     assert re.search(r"\| sspg \| 1 \|", page) and re.search(r"\| sspg-fixed \| 1 \|", page)
     again = _sweep(f"--sweep={path}", f"--dir={directory}")
     assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
