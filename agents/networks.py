@@ -16,8 +16,6 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agents.ensemble_mlp import EnsembleMLPFunction
-
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # The clamp of the authors' code (and pytorch-soft-actor-critic).
 TANH_LOG_STD_MIN = -5.0  # The tanh bound's floor, as pytorch_sac's [-5, 2]: log-std starts near -1.5.
 _HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
@@ -42,11 +40,7 @@ class EnsembleMLP(nn.Module):
 
     Weights are `[E, in, out]` (Xavier-uniform per member, as `nn.Linear` would be; zero
     biases, as the authors' code), so a layer is one `baddbmm` for all members.
-    The weights stay float32; under bfloat16 autocast the matmuls and activations run in
-    bfloat16, the weights cast once per call.
     """
-
-    fused = True  # False: autograd over plain ops, the reference the tests hold the fused node to.
 
     def __init__(self, num_members: int, sizes: Sequence[int], generators: Sequence[torch.Generator] | None = None):
         super().__init__()
@@ -63,39 +57,27 @@ class EnsembleMLP(nn.Module):
         self.num_members = num_members
         # (weight, bias) per layer, read once: indexing a ParameterList costs more than the ops.
         self._layers = tuple(zip(self.weights, self.biases))
-        self._params = tuple(p for layer in self._layers for p in layer)
 
     def _apply(self, fn, recurse=True):
         module = super()._apply(fn, recurse)
         self._layers = tuple(zip(self.weights, self.biases))  # In case `.to()` made new Parameters.
-        self._params = tuple(p for layer in self._layers for p in layer)
         return module
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """`[E, M, in] -> [E, M, out]` in the weights' precision; the matmuls in bfloat16 under its autocast.
-
-        One autograd node for the whole network (`agents/ensemble_mlp.py`); `reference_forward`
-        is the same network as plain autograd ops (used instead where `fused` is False).
-        """
-        if not self.fused:
-            return self.reference_forward(x)
-        params = self._params
-        device = x.device.type
-        if torch.is_autocast_enabled(device) and torch.get_autocast_dtype(device) != params[0].dtype:
-            # Cast at each call: a copy kept across calls would need every writer of the weights
-            # (an optimizer's fused kernel does not move their version counters) to say so.
-            dtype = torch.get_autocast_dtype(device)
-            low = tuple(p.detach().to(dtype) for p in params)
-        else:
-            low = params
-        return EnsembleMLPFunction.apply(x, low, *params)
-
-    def reference_forward(self, x: torch.Tensor) -> torch.Tensor:
-        """`forward` written as autograd ops (`baddbmm`, `relu`), for tests: the same function."""
         *hidden, (w_out, b_out) = self._layers
         for w, b in hidden:
-            x = F.relu(torch.baddbmm(b, x, w))
-        return torch.baddbmm(b_out, x, w_out).to(w_out.dtype)
+            x = F.relu(torch.baddbmm(b, x, w), inplace=True)  # In place: saves an allocation per layer.
+        if w_out.shape[-1] == 1 and x.dtype == w_out.dtype:
+            # One output unit in float32: a dot product, which on the CPU costs about half of a
+            # one-column bmm forward and backward (whose backward copies operands for a rank-1
+            # product). Not under bfloat16 autocast: there the product would promote the
+            # activations to float32 (a pass over them each way, about 4x the bfloat16 bmm).
+            out = ((x * w_out.mT).sum(-1) + b_out[..., 0]).unsqueeze(-1)
+        else:
+            out = torch.baddbmm(b_out, x, w_out)
+        # Under bfloat16 autocast the matmuls ran in bfloat16; what follows them is computed
+        # in the weights' precision (a no-op without autocast).
+        return out.to(w_out.dtype)
 
 
 class PolicyOutput(NamedTuple):

@@ -33,7 +33,9 @@ import environments  # noqa: E402
 def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int):
     """A learner of `num_seeds` seeds with `warmup` random transitions per replay lane."""
     envs = [environments.make(env_name, seed=s) for s in range(num_seeds)]
-    built = agents.make_agent({"name": agent}, envs[0], seeds=tuple(range(num_seeds)), precision=precision)
+    built = agents.make_agent(
+        {"name": agent, "replay_size": max(warmup, 1000)}, envs[0], seeds=tuple(range(num_seeds)), precision=precision
+    )
     agents.EnvironmentLoop(envs, built, should_update=False).run(num_steps=warmup)
     return built.learner
 

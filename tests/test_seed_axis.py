@@ -123,6 +123,54 @@ def test_bfloat16_runs_the_matmuls_in_bfloat16_and_keeps_everything_else_float32
             assert p.dtype == opt.state[p]["exp_avg"].dtype == torch.float32
 
 
+@pytest.mark.parametrize("name", sorted(LEARNERS))
+def test_bfloat16_update_tracks_the_float32_one_over_300_updates(name):
+    """The faster update learns what the float32 one learns: same weights and batches, 300 updates.
+
+    Stated tolerances: each loss's trajectory within 2% of float32's (relative L2 over the
+    300 updates), and each weight matrix within 30% of its movement from its initial value:
+    bfloat16 rounds the gradients to 8 bits and Adam, normalising each coordinate, turns
+    that into up to about a fifth of the movement on these noise batches (measured: 6-19%);
+    a wrong gradient or a stale weight moves it by all of it.
+    """
+    if not precision.bfloat16_supported(torch.device("cpu")):
+        pytest.skip("this CPU has no fast bfloat16")
+
+    def make(prec):
+        cls, config_cls, kwargs = LEARNERS[name]
+        config = config_cls(hidden=(64, 64), batch_size=64, **kwargs)
+        return cls(OBS, ACT, ReplayBuffer(64, OBS, ACT, seeds=(0, 1)), config, seeds=(0, 1), precision=prec)
+
+    fp32, bf16 = make("float32"), make("bfloat16")
+    start = [t.detach().clone() for t in fp32.tensors()]
+    losses = {"float32": [], "bfloat16": []}
+    for step in range(300):
+        batch = _batch(2, seed=step)
+        for learner, key in ((fp32, "float32"), (bf16, "bfloat16")):
+            metrics = learner.update(batch)
+            losses[key].append(torch.stack([metrics[k] for k in ("critic_loss", "actor_loss") if k in metrics]))
+    ref, low = torch.stack(losses["float32"]), torch.stack(losses["bfloat16"])  # [steps, losses, K]
+    drift = (low - ref).norm(dim=0) / ref.norm(dim=0)
+    assert drift.max() < 0.02, drift
+    for w0, w32, w16 in zip(start, fp32.tensors(), bf16.tensors()):
+        if w0.dim() == 3 and w0.shape[1] > 1:  # Weight matrices (biases start at zero: no scale to hold them to).
+            moved = (w32 - w0).norm()
+            assert (w16 - w32).norm() < 0.3 * moved, (tuple(w0.shape), ((w16 - w32).norm() / moved).item())
+
+
+def test_one_unit_output_layer_is_the_same_function_as_a_dot_product_and_as_a_matmul():
+    """The critic's output layer: a dot product in float32, a bmm under bfloat16 autocast (`EnsembleMLP.forward`)."""
+    from agents.networks import EnsembleMLP
+
+    net = EnsembleMLP(3, [5, 8, 1])
+    with torch.no_grad():
+        net.biases[-1].normal_()
+    x = torch.randn(3, 7, 5)
+    w, b = net.weights, net.biases
+    as_matmul = torch.baddbmm(b[1], torch.relu(torch.baddbmm(b[0], x, w[0])), w[1])
+    torch.testing.assert_close(net(x), as_matmul, rtol=1e-6, atol=1e-6)
+
+
 def test_no_bfloat16_support_is_told_once_and_runs_float32(monkeypatch, capsys):
     monkeypatch.setattr(precision, "bfloat16_supported", lambda device: False)
     monkeypatch.setattr(precision, "_told", set())
