@@ -13,5 +13,5 @@ mkdir -p benchmarks/results
   commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
   [ -z "$(git status --porcelain -- agents environments benchmarks/*.py 2>/dev/null)" ] || commit="$commit+changes"
   echo "# $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) CPU cores, $(python -c 'import platform; print(platform.processor() or platform.machine())'), commit $commit"
-  "$@" 2>&1 | grep -v -i -E "warn|^\s*$|UserWarning"
+  "$@" 2>&1 | grep -v -i -E "warn|^\s*$|UserWarning|^USDT:|torch._dynamo hit config|^W[0-9]{4} "
 } | tee "$out"

@@ -3,6 +3,10 @@
     python benchmarks/update_speed.py [--groups 1:float32 5:bfloat16] [--agent sspg]
         [--env gym:Walker2d-v5] [--threads 1] [--updates 50] [--rounds 12] [--profile]
 
+A contender is `K:precision`, optionally with variants: `:compiled` (the networks'
+forwards under `torch.compile`), `:dotproduct` (the critics' one-unit output layer as
+the dot product it was before, which under bfloat16 autocast runs in float32).
+
 Each contender `K:precision` is one learner of K seeds (the agent's defaults, batch 256,
 256x256) whose replay holds `--warmup` random transitions; the contenders then take
 turns, `--updates` timed updates each, for `--rounds` rounds. The figure is the median
@@ -40,6 +44,19 @@ def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int
     return built.learner
 
 
+def dot_product_output(net: torch.nn.Module) -> None:
+    """Gives an `EnsembleMLP` the one-unit output layer it had before (a dot product at any precision), for the A/B."""
+
+    def forward(x: torch.Tensor) -> torch.Tensor:
+        *hidden, (w_out, b_out) = net._layers
+        for w, b in hidden:
+            x = torch.relu_(torch.baddbmm(b, x, w))
+        # Under bfloat16 autocast this promotes the activations to float32: the lever measured.
+        return ((x * w_out.mT).sum(-1) + b_out[..., 0]).unsqueeze(-1).to(w_out.dtype)
+
+    net.forward = forward
+
+
 def median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float, float]:
     """A 95% bootstrap interval of the median of `ratios` (resampling rounds)."""
     rng = np.random.default_rng(0)
@@ -50,7 +67,9 @@ def median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--groups", nargs="+", default=["1:float32", "5:bfloat16"], help="K:precision[:compiled]")
+    parser.add_argument(
+        "--groups", nargs="+", default=["1:float32", "5:bfloat16"], help="K:precision[:dotproduct][:compiled]"
+    )
     parser.add_argument("--agent", default="sspg")
     parser.add_argument("--env", default="gym:Walker2d-v5")
     parser.add_argument("--threads", type=int, default=1)
@@ -65,6 +84,9 @@ def main() -> None:
     for group in args.groups:
         k, precision, *variant = group.split(":")
         learner = build(args.agent, args.env, int(k), precision, args.warmup)
+        if "dotproduct" in variant:  # The critics' output layer before bfloat16 used a bmm for it.
+            for critic in (learner.critic, learner.target_critic):
+                dot_product_output(critic.net)
         if "compiled" in variant:  # The networks' forwards; the backward follows via AOTAutograd.
             for module in (learner.policy, learner.critic, learner.target_critic):
                 module.forward = torch.compile(module.forward)
