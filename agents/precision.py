@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 PRECISIONS = ("float32", "bfloat16")
 _told: set[str] = set()  # Devices already told they lack bfloat16.
-# torch is imported where used: launch.resolve reads PRECISIONS without importing torch.
+# torch is imported where used: launch.training.resolve reads PRECISIONS without importing torch.
 
 
 def bfloat16_supported(device: torch.device) -> bool:

@@ -18,7 +18,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from configs import smoke  # noqa: E402
-from launch.train import train  # noqa: E402
+from launch.training.train import train  # noqa: E402
 
 
 def main() -> None:

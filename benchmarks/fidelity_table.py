@@ -19,7 +19,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from eval.plot import agent_label, aggregate, find_runs, load_groups  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
-from launch.resolve import read_config_json  # noqa: E402
+from launch.training.resolve import read_config_json  # noqa: E402
 
 ORDER = ["sspg:official", "sspg:paper", "sspg", "sspg:tanh-gaussian"]
 

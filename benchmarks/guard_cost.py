@@ -3,7 +3,7 @@ every reward and observation an environment returns, each timed against the step
 
     python benchmarks/guard_cost.py [--task gym:Walker2d-v5] [--rounds 30] [--chunk 100]
 
-The throughput benchmark drives the agent without `launch.train`'s hooks, so the
+The throughput benchmark drives the agent without `launch.training.train`'s hooks, so the
 guard is measured here: rounds rotate `--chunk` training steps with the guard's
 check after each update, without it, and without it and without the door's check
 (`environments.base._check_finite`, made a no-op for those rounds); the report is
@@ -26,7 +26,7 @@ import agents  # noqa: E402
 import environments  # noqa: E402
 from benchmarks.throughput import _median_interval  # noqa: E402
 from environments import base  # noqa: E402
-from launch.guard import FinitenessGuard  # noqa: E402
+from launch.training.guard import FinitenessGuard  # noqa: E402
 
 
 def main() -> None:

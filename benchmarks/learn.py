@@ -1,4 +1,4 @@
-"""Does it learn? Trains seeds of one agent on one task through `launch.train.train`.
+"""Does it learn? Trains seeds of one agent on one task through `launch.training.train.train`.
 
     python benchmarks/learn.py --env gym:InvertedPendulum-v5 --agent sspg --steps 20000 \
         --seeds 0 1 2 --start-steps 1000 --set actor_lr=1e-3 critic_lr=1e-3
@@ -25,8 +25,8 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from configs import base  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
-from launch.resolve import SEED_DIR  # noqa: E402
-from launch.train import USER_ERRORS, train  # noqa: E402
+from launch.training.resolve import SEED_DIR  # noqa: E402
+from launch.training.train import USER_ERRORS, train  # noqa: E402
 
 
 def _finished(workdir: str, seeds: tuple[int, ...], steps: int) -> bool:

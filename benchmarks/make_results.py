@@ -63,7 +63,7 @@ SECTIONS = [
         "throughput_after_structure",
         "Training throughput after the restructure (agents own their configs, launch split, the finiteness guard)",
         "bash benchmarks/record.sh throughput_after_structure python benchmarks/throughput.py --rounds 72",
-        "The throughput benchmark drives agents without `launch.train`'s hooks; the guard's cost is measured "
+        "The throughput benchmark drives agents without `launch.training.train`'s hooks; the guard's cost is measured "
         "separately below.",
     ),
     (
@@ -174,7 +174,7 @@ DMC100K_TABLE = " ".join(
 
 def _dmc100k() -> list[str]:
     """The DMC-100k table, from the sweeps' logs: how far the campaign is, and eval/table.py's page."""
-    from launch.sweep_grid import expand, finished, load_python_file
+    from launch.sweeping.grid import expand, finished, load_python_file
 
     heading = (
         "## DMC-100k: SSPG against SAC, each with a learned and a fixed temperature, and the authors' SSPG "
@@ -252,7 +252,7 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
     import environments
     from eval.plot import agent_label, find_runs
     from launch.loggers import read_rows
-    from launch.resolve import read_config_json
+    from launch.training.resolve import read_config_json
 
     rows: dict[tuple[str, str], list[dict]] = {}
     gaussian = set()  # Agents whose reported entropy is the pre-tanh Gaussian's, which A log 2 does not bound.

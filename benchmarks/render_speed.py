@@ -30,7 +30,7 @@ def main() -> None:
     import environments
     from agents.actors import FeedForwardActor
     from agents.networks import TanhGaussianPolicy
-    from launch import video
+    from launch.training import video
 
     print(f"MUJOCO_GL={backend}")
     print(f"{'task':<20}{'size':>10}{'frames/s':>10}")

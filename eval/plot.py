@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from launch.loggers import read_rows  # noqa: E402
-from launch.resolve import CONFIG_JSON, read_config_json  # noqa: E402
+from launch.training.resolve import CONFIG_JSON, read_config_json  # noqa: E402
 
 
 class RunError(ValueError):

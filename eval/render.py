@@ -26,11 +26,11 @@ def load_actor(state: dict, env, device: str = "cpu"):
     """The deterministic actor a loaded checkpoint holds, for `env`."""
     import agents
     from agents import registry
-    from launch import checkpoints
+    from launch.training import checkpoints
 
     saved = checkpoints.saved_config(state)
     if state.get("seed_index") is None:
-        from launch.resolve import SEED_DIR
+        from launch.training.resolve import SEED_DIR
 
         where = os.path.dirname(os.path.dirname(state["path"]))
         seeds = ", ".join(os.path.join(where, SEED_DIR.format(s)) for s in saved["seeds"])
@@ -42,7 +42,7 @@ def load_actor(state: dict, env, device: str = "cpu"):
 
 def default_output(path: str, seed: int, group_seed: int | None = None) -> str:
     """`<workdir>/videos/<ckpt>-seed<seed>.mp4`; for one seed of a group, in that seed's workdir."""
-    from launch.resolve import SEED_DIR
+    from launch.training.resolve import SEED_DIR
 
     folder = os.path.dirname(path)
     if os.path.basename(folder) == "checkpoints":
@@ -81,7 +81,7 @@ def _args(argv):
 
 def main(argv: list[str] | None = None) -> int:
     args = _args(argv)
-    from launch import checkpoints, video
+    from launch.training import checkpoints, video
 
     env = None
     try:

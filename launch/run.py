@@ -1,6 +1,6 @@
 """Trains an agent: `python launch/run.py --config=configs/walker.py [--config.seed=3 ...]`.
 
-Only flag parsing and error reporting live here; the work is `launch.train.train(config)`.
+Only flag parsing and error reporting live here; the work is `launch.training.train.train(config)`.
 """
 
 import os
@@ -24,7 +24,7 @@ def main(argv):
 
     logging.set_verbosity(logging.WARNING)  # dm_control's INFO lines are noise here.
     from launch.loggers.terminal import significant
-    from launch.train import USER_ERRORS, train
+    from launch.training.train import USER_ERRORS, train
 
     try:
         summary = train(_CONFIG.value)

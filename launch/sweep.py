@@ -2,7 +2,7 @@
 
 With no `--ray_address` a local Ray starts inside this process (nothing to set up);
 with `--ray_address=auto` or `ray://host:port` the cells go to an existing cluster.
-Each cell (env x arm x seed, see `launch/sweep_grid.py`) is a Ray task with its own
+Each cell (env x arm x seed, see `launch/sweeping/grid.py`) is a Ray task with its own
 CPUs (`threads` of its config, 1 if unset) and `--gpus_per_cell`. Rerunning the same
 command resumes unfinished cells from their checkpoints and skips finished ones. A
 failing cell is retried `--max_retries` times, then reported with its log; the
@@ -51,25 +51,25 @@ def main(argv) -> int:
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)
-    from launch import sweep_grid
+    from launch.sweeping import grid
 
     # As given: a relative --dir stays relative in every cell's config.json, so logs committed from a
     # checkout name no machine's path; the cells run from this process's working directory.
     directory = os.path.normpath(_DIR.value)
     if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
-    from launch.workdir_lock import WorkdirLock, WorkdirLocked
+    from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
     try:
-        cells = sweep_grid.expand(_SWEEP.value, directory)
-        sweep_grid.claim(directory, _SWEEP.value)
+        cells = grid.expand(_SWEEP.value, directory)
+        grid.claim(directory, _SWEEP.value)
         # One driver per --dir: a second one would start every cell again beside the first's.
         lock = WorkdirLock(
             directory, name=SWEEP_LOCK, holder="another sweep driver", fix="or choose another --dir"
         ).acquire()
-        sweep_grid.check_existing(cells)
-        sweep_grid.set_aside_bad_records(cells, warn=lambda line: print(line, flush=True))
-    except (sweep_grid.SweepError, WorkdirLocked) as error:
+        grid.check_existing(cells)
+        grid.set_aside_bad_records(cells, warn=lambda line: print(line, flush=True))
+    except (grid.SweepError, WorkdirLocked) as error:
         return _fail(str(error))
     except OSError as error:
         return _fail(f"--dir {directory} cannot be written ({error.strerror or error}): choose another --dir.")
@@ -80,9 +80,9 @@ def main(argv) -> int:
 
 
 def _sweep(cells, directory: str) -> int:
-    from launch import sweep_grid
+    from launch.sweeping import grid
 
-    todo = [c for c in cells if sweep_grid.finished(c) is None]
+    todo = [c for c in cells if grid.finished(c) is None]
     print(f"{len(cells)} cells in {directory}: {len(cells) - len(todo)} finished, {len(todo)} to run.", flush=True)
     if not todo:
         return 0
@@ -145,8 +145,8 @@ def _probe(address: str, timeout: float = 5.0) -> None:
 
 def _run(ray, todo, threads: int, done: int, total: int) -> int:
     from launch.loggers.terminal import significant
-    from launch.sweep_cell import run_cell
-    from launch.train import STOP_FILE
+    from launch.sweeping.cell import run_cell
+    from launch.training.train import STOP_FILE
 
     task = ray.remote(run_cell).options(
         num_cpus=threads, num_gpus=_GPUS.value, max_retries=_RETRIES.value, retry_exceptions=True

@@ -109,7 +109,7 @@ def kill_at_checkpoint(cmd: list[str], workdir: str, step: int, timeout: float =
     import subprocess
     import time
 
-    from launch import checkpoints
+    from launch.training import checkpoints
 
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ckpt_dir = os.path.join(workdir, "checkpoints")

@@ -17,7 +17,7 @@ from agents.networks import TanhGaussianPolicy
 from agents.sspg import losses
 from configs import base
 from launch.loggers import read_rows
-from launch.train import train
+from launch.training.train import train
 
 
 def _policy_and_q():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from configs import smoke
-from launch.train import train
+from launch.training.train import train
 from tests.fakes import fake_run
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

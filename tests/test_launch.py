@@ -11,8 +11,8 @@ import time
 import pytest
 import torch
 
-from launch import checkpoints
-from launch.train import ConfigError, train
+from launch.training import checkpoints
+from launch.training.train import ConfigError, train
 from tests.fakes import kill_at_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -10,10 +10,10 @@ import sys
 
 import pytest
 
-from launch import resolve
+from launch.training import resolve
 from launch.loggers import read_rows
-from launch.resolve import ConfigError
-from launch.train import train
+from launch.training.resolve import ConfigError
+from launch.training.train import train
 from tests.fakes import kill_at_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

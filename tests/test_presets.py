@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from launch.loggers import read_rows
-from launch.resolve import resolve_config
+from launch.training.resolve import resolve_config
 from tests.fakes import kill_at_checkpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -14,9 +14,9 @@ import torch
 
 from agents import registry
 from configs import smoke
-from launch import checkpoints
-from launch.guard import NonFiniteError
-from launch.train import train
+from launch.training import checkpoints
+from launch.training.guard import NonFiniteError
+from launch.training.train import train
 from tests.fakes import smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -329,7 +329,7 @@ def test_stale_temporary_checkpoints_are_removed_at_start(tmp_path):
 
 
 def test_the_guard_warns_once_when_a_loss_diverges_and_stops_at_inf():
-    from launch.guard import FinitenessGuard
+    from launch.training.guard import FinitenessGuard
 
     seen = []
     guard = FinitenessGuard(list, warn=seen.append)

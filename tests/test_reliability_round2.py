@@ -17,11 +17,11 @@ import torch
 
 import environments
 from environments import dmc
-from launch import checkpoints
-from launch.guard import NonFiniteError
-from launch.resolve import ConfigError
-from launch.train import EVAL_SEED_OFFSET, train
-from launch.workdir_lock import WorkdirLock
+from launch.training import checkpoints
+from launch.training.guard import NonFiniteError
+from launch.training.resolve import ConfigError
+from launch.training.train import EVAL_SEED_OFFSET, train
+from launch.training.workdir_lock import WorkdirLock
 from tests.fakes import fake_run, smoke_config
 from tests.test_sweep import _sweep_file
 
@@ -96,7 +96,7 @@ def _corrupting(monkeypatch, role, what, value, at_call):
             env._step_task = step_task
         return env
 
-    monkeypatch.setattr("launch.train.environments.make", corrupted_make)
+    monkeypatch.setattr("launch.training.train.environments.make", corrupted_make)
 
 
 @pytest.mark.parametrize(
@@ -367,7 +367,7 @@ def test_dmc_reset_is_checked_too(monkeypatch):
     ["none", "record", "record steps short", "group config", "seed config", "seed eval.csv", "eval rows short"],
 )
 def test_a_cell_is_finished_only_when_its_record_config_and_evaluations_agree(tmp_path, damage):
-    from launch.sweep_grid import Cell, finished
+    from launch.sweeping.grid import Cell, finished
 
     cell = Cell("dmc:walker-walk", "sspg", (0, 1), str(tmp_path / "cell"), {"num_steps": 2000})
     (tmp_path / "cell").mkdir()

@@ -21,9 +21,9 @@ from agents.sspg.config import SSPGConfig
 from agents.sspg.learner import SSPGLearner
 from agents.td3.config import TD3Config
 from agents.td3.learner import TD3Learner
-from launch import checkpoints
 from launch.loggers import read_rows
-from launch.train import ConfigError, train
+from launch.training import checkpoints
+from launch.training.train import ConfigError, train
 from tests.fakes import kill_at_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

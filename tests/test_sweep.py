@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from launch import checkpoints
-from launch.train import train
+from launch.training import checkpoints
+from launch.training.train import train
 from tests.fakes import smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -247,13 +247,13 @@ def test_a_cell_failing_on_a_user_error_is_reported_once_and_the_others_complete
     # The directory is the sweep's: claim it as this sweep would, before blocking one cell.
     from ml_collections import config_dict
 
-    from launch import sweep_grid
+    from launch.sweeping import grid
 
     spec = config_dict.ConfigDict(
         {"base": "configs/smoke.py", "overrides": {"num_steps": 200, "checkpoint_every": 100}}
     )
     with open(os.path.join(directory, "sweep.json"), "w") as f:
-        json.dump(sweep_grid.identity(spec), f)
+        json.dump(grid.identity(spec), f)
     done = _sweep(f"--sweep={sweep}", f"--dir={directory}", "--max_retries=1")
     assert done.returncode == 1, done.stdout + done.stderr
     assert "failed dmc:cartpole-swingup sspg seed 1: " in done.stdout and "retries" not in done.stdout

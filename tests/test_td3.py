@@ -131,7 +131,7 @@ def test_td3_has_no_temperature_and_its_own_fields_are_checked():
 def test_td3_trains_from_the_command_line_into_a_folder_that_names_it_and_records_videos(tmp_path, monkeypatch):
     import os
 
-    from launch.train import train
+    from launch.training.train import train
     from tests.fakes import smoke_config
 
     monkeypatch.chdir(tmp_path)

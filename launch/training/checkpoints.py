@@ -106,7 +106,7 @@ def _reason(error: BaseException) -> str:
 
 def _group_seed(path: str) -> tuple[str, int] | None:
     """For a seed's workdir inside a group's: the group's workdir and the seed's index in it."""
-    from launch.resolve import read_config_json
+    from launch.training.resolve import read_config_json
 
     own = read_config_json(path)
     group_dir = os.path.dirname(os.path.abspath(path))

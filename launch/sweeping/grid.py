@@ -37,9 +37,9 @@ from typing import Any
 from agents import registry
 from agents.config import AgentConfigError
 from configs import base
-from launch.resolve import CONFIG_JSON, SEED_DIR, ConfigError, first_difference, flatten, resolve_config
+from launch.training.resolve import CONFIG_JSON, SEED_DIR, ConfigError, first_difference, flatten, resolve_config
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # launch/sweeping/ -> the project.
 FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell", "arms")
 REQUIRED = ("base", "envs", "seeds")
 ARM_FIELDS = ("config", "overrides")
@@ -59,7 +59,7 @@ class Cell:
     agent: str  # The arm's name.
     seeds: tuple[int, ...]  # One, or a group trained together.
     workdir: str
-    config: dict[str, Any]  # The cell's config, before resolution (what `launch.train.train` takes).
+    config: dict[str, Any]  # The cell's config, before resolution (what `launch.training.train.train` takes).
 
     @property
     def name(self) -> str:

@@ -5,7 +5,7 @@ optimizers, replay, adders, counters, for every seed of the group), every RNG (t
 CUDA, the evaluation environments), the loop (its counters and each training
 environment's episode in progress, which it replays on restore), the schedule of
 evaluations, checkpoints and videos, and the wall time so far: one file per group.
-`RunState.save` writes it through `launch.checkpoints` (the file format);
+`RunState.save` writes it through `launch.training.checkpoints` (the file format);
 `RunState.restore` puts all of it back.
 """
 
@@ -20,7 +20,7 @@ import torch
 
 from agents.agent import Agent
 from agents.loop import EnvironmentLoop
-from launch import checkpoints
+from launch.training import checkpoints
 
 
 @dataclasses.dataclass

@@ -1,4 +1,4 @@
-"""One sweep cell, as a Ray task runs it: `launch.train.train` with its output in the cell's `log.txt`.
+"""One sweep cell, as a Ray task runs it: `launch.training.train.train` with its output in the cell's `log.txt`.
 
 Imported by Ray's workers by name, so it holds no Ray code.
 """
@@ -11,7 +11,7 @@ import os
 import time
 from typing import Any
 
-from launch.sweep_grid import CELL_FILE
+from launch.sweeping.grid import CELL_FILE
 
 
 def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
@@ -26,7 +26,7 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
       whatever training raises but a user error (returned as `{"error": ...}`): Ray retries the
       cell, then the sweep reports it.
     """
-    from launch.train import USER_ERRORS, train
+    from launch.training.train import USER_ERRORS, train
 
     workdir = config["workdir"]
     if cwd is not None and not os.path.isabs(workdir):

@@ -1,6 +1,6 @@
 """`train(config)`: sets a run up (or restores it) and runs its loop of acting, learning and evaluating.
 
-Data flow: config -> `launch.resolve` (checked) -> `environments.make` (a training and
+Data flow: config -> `launch.training.resolve` (checked) -> `environments.make` (a training and
 an evaluation environment per seed) -> `agents.make_agent` (K seeds) -> `RunState`
 (restored from the latest checkpoint) -> `EnvironmentLoop.run` with this module's
 hooks -> each seed's metrics (`launch.loggers`, in its own workdir) and the group's
@@ -25,13 +25,13 @@ from agents.core import Actor
 from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
-from launch import checkpoints, resolve
-from launch.guard import FinitenessGuard, NonFiniteError
 from launch.loggers import LogContext, RunLoggers
 from launch.loggers.terminal import Progress, TerminalLogger
-from launch.resolve import ConfigError
-from launch.run_state import Clock, RunState, Schedule
-from launch.workdir_lock import WorkdirLock, WorkdirLocked
+from launch.training import checkpoints, resolve
+from launch.training.guard import FinitenessGuard, NonFiniteError
+from launch.training.resolve import ConfigError
+from launch.training.run_state import Clock, RunState, Schedule
+from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
 STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
@@ -302,7 +302,7 @@ class _Trainer:
         self.saved_step = step
 
     def _record_video(self, step: int) -> None:
-        from launch import video
+        from launch.training import video
 
         height, width = self.cfg["video_size"]
         for k, (where, env) in enumerate(zip(self.run.seed_workdirs, self.state.eval_envs)):
