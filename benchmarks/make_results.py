@@ -19,20 +19,69 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 SECTIONS = [
     (
         "throughput_seed_groups",
-        "Seeds as a batch axis and bfloat16: aggregate seed-steps per second (the seed-axis issue's bars: "
-        "K=5 float32 at 1.7x ours K=1 float32, K=5 bfloat16 at 3x)",
-        "bash benchmarks/record.sh throughput_seed_groups python benchmarks/throughput.py --rounds 30",
-        "Neither bar is reached on this machine: K=5 float32 gives 1.38x (Walker2d-v5) and 1.37x (walker-walk), "
-        "K=5 bfloat16 1.90x and 1.96x. The profile below shows why: at K=1 the update is already mostly "
-        "matmuls (bmm and baddbmm, about half its time) and memory-bound elementwise passes (ReLU and its "
-        "backward, the output layer's product, Adam), which all grow linearly with K or worse (a K=5 group's "
-        "activations outgrow the cache: in the profile below, bmm time per call grows 6.6x from K=1 to K=5); "
-        "what stacking amortises, the per-op overhead, is the smaller share of a K=1 update, not the half the "
-        "bars assumed. Under bfloat16 "
-        "the matmuls run about 2.4x faster (the torch.mm rates above), while the elementwise work does not "
-        "shrink on this CPU and autocast's casts add a pass (copy_ is 16% of a bfloat16 step). K=1 bfloat16 "
-        "is level with float32 (1.04x). The CUDA path was not run: no GPU was lent to this issue. sbx "
+        "Seeds as a batch axis and bfloat16: aggregate seed-steps per second (the speed issue's bars: K=5 "
+        "bfloat16 at 3x ours K=1 float32, K=1 at 2x SB3 SAC)",
+        "bash benchmarks/record.sh throughput_seed_groups python benchmarks/throughput.py --rounds 20",
+        "Neither bar is reached. K=5 bfloat16 trains 2.22x (Walker2d-v5) and 2.39x (walker-walk) the seed-steps "
+        "per second of one float32 seed, up from 1.90x and 1.96x before the speed issue; K=1 is 1.45x and 1.46x "
+        "SB3 SAC in float32, 1.60x and 1.61x in bfloat16 (paired rounds on one machine; the machine itself ran "
+        "about 1.3x faster than on the day of the old figures, torch.mm above against 207 and 496 GFLOP/s then, "
+        "so compare ratios, not rates). What each lever gave, and why the rest of the way is not there on this "
+        "CPU, is in the next sections. The CUDA path was not run: no GPU was lent to the speed issue. sbx "
         "(`sbx-rl`) is not on the package index this machine reaches, so it is not timed.",
+    ),
+    (
+        "update_speed_levers",
+        "The speed issue's levers, one by one (the update alone, one thread, paired rounds in one process)",
+        "bash benchmarks/record.sh update_speed_levers python benchmarks/update_speed.py --groups 1:float32 "
+        "5:bfloat16 5:bfloat16:dotproduct 1:bfloat16 1:bfloat16:dotproduct --rounds 12",
+        "Kept: the critics' one-unit output layer is a bmm under bfloat16 autocast (`agents/networks.py`). As a "
+        "dot product (`:dotproduct`, what it was) the product promoted the bfloat16 activations to float32, a "
+        "pass over them each way: K=5 bfloat16 goes from 2.14x to 2.48x one float32 seed in the same run, K=1 "
+        "bfloat16 from 1.33x to 1.36x. In float32 the dot product stays for one seed, where it is faster "
+        "(`matmul_forms` below: 23 against 40 us forward at E=2). Measured and dropped: (1) the whole MLP as "
+        "one autograd node with its backward written out (commit 2c4e237, reverted in 5a64a72): 2-5% slower "
+        "than autograd's own graph in paired rounds, K=1 float32 and K=5 bfloat16; a page-fault saving it "
+        "showed in isolation did not carry into the learner, whose allocator reuses its blocks. (2) bfloat16 "
+        "weights cast once per optimizer step rather than per call: only the critic is used twice between two "
+        "steps of its weights, one cast of ten per update, about 1%; and the optimizer's fused kernel does not "
+        "move the version counter a cached copy would be keyed on, so a stale copy could go unseen: not kept. "
+        "(3) Policy metrics computed only when logged: 24 us an update at K=1, 35 us at K=5 (0.2-0.3%), and the "
+        "finiteness guard reads them every step: not worth a lazy path. (4) `torch.compile`: next section but "
+        "one. (5) The matmul form: the next section but two.",
+    ),
+    (
+        "update_speed_groups",
+        "The best group size per core (the update alone, one thread, K = 1, 2, 3, 5, 8, 10)",
+        "bash benchmarks/record.sh update_speed_groups python benchmarks/update_speed.py --groups 1:float32 "
+        "2:float32 3:float32 5:float32 8:float32 10:float32 1:bfloat16 2:bfloat16 3:bfloat16 5:bfloat16 "
+        "8:bfloat16 10:bfloat16 --rounds 10 --updates 30",
+        "In bfloat16 the rate per seed rises to K=5 and is flat after it (2.49x, 2.50x, 2.47x at K=5, 8, 10, "
+        "intervals overlapping); in float32 it is flat from K=2 (1.13-1.18x). K=5 stays the sweeps' group: "
+        "no larger group is faster per seed, and five seeds is a cell.",
+    ),
+    (
+        "update_speed_compiled",
+        "torch.compile (inductor, C++ on CPU) of the networks' forwards, at K = 1, 2, 3, 5, 8",
+        "bash benchmarks/record.sh update_speed_compiled python benchmarks/update_speed.py --groups 1:float32 "
+        "1:float32:compiled 1:bfloat16 1:bfloat16:compiled 2:bfloat16 2:bfloat16:compiled 3:bfloat16 "
+        "3:bfloat16:compiled 5:bfloat16 5:bfloat16:compiled 8:bfloat16 8:bfloat16:compiled --rounds 6 --updates 30",
+        "Slower at every K: 0.65x eager at K=1 float32; in bfloat16 0.70x at K=1 and 0.94-0.99x at K=2-8. The matmuls "
+        "stay library calls and the fused elementwise kernels do not repay the compiled graph's own overhead at "
+        "these sizes; compiling the whole update, both backward passes in it, fails in dynamo (the graph is cut "
+        "at each `backward()`). Not used.",
+    ),
+    (
+        "matmul_forms",
+        "Which matmul form is fastest here, per shape and precision",
+        "bash benchmarks/record.sh matmul_forms python benchmarks/matmul_forms.py",
+        "One `bmm` over the members runs at `torch.mm`'s rate (float32 about 150 GFLOP/s a thread, bfloat16 "
+        "850-900 with AMX); a loop of `mm` per member is slower in bfloat16 (536 GFLOP/s at E=10); the "
+        "backward's transposed operands are best left as views (copying them contiguous halves the rate). So "
+        "the issue's first lever is not one here: the bmm calls of the old profile were slow because of what "
+        "surrounded them, not their form. The one-unit output layer: a dot product wins only in float32 at "
+        "E=2, a bmm everywhere else; float32 groups (E=10) still take the dot product, where the bmm would "
+        "save about 1% of their update, left so because no sweep trains float32 groups.",
     ),
     (
         "cell_layout",
@@ -87,8 +136,9 @@ SECTIONS = [
     ("replay_memory", "Replay memory", "bash benchmarks/record.sh replay_memory python benchmarks/replay_memory.py"),
     (
         "compile_check",
-        "Does torch.compile help the update here?",
+        "Does torch.compile help the update here? (the first look, K=1 float32, two threads)",
         "bash benchmarks/record.sh compile_check python benchmarks/compile_check.py --updates 100 --rounds 5",
+        "Measured again at K = 1 to 8, float32 and bfloat16, above (`update_speed_compiled`): slower at every K.",
     ),
     (
         "entropy_saturation",
