@@ -1,10 +1,11 @@
 """Adding an agent (a folder under `agents/`) or a logger (a file in `launch/loggers/`) is that plus one
-registry line, as WORKSPACE.md says.
+registry line, and a dm_control task is one file, as WORKSPACE.md says.
 
 A copy of the project gains `agents/toy/` (a deterministic-policy actor-critic with
-its own config field and its own policy class) and one line in `agents/registry.py`;
-nothing in `launch/`, `configs/` or `eval/` changes. The toy agent then trains from
-the command line with its field overridden, resumes, and renders.
+its own config field and its own policy class) and one line in `agents/registry.py`,
+and `environments/tasks/slider.py` (a task with its MJCF inline); nothing in
+`launch/`, `configs/` or `eval/` changes. The toy agent then trains on the new task
+from the command line with its field overridden, resumes, and renders it.
 """
 
 import json
@@ -83,6 +84,57 @@ class ToyLearner(ActorCriticLearner):
 """
 
 
+SLIDER_TASK = '''
+"""A cart on a rail that must stop on a target: a one-file task, its MJCF inline."""
+
+import collections
+
+from dm_control import mujoco
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers, rewards
+
+DOMAIN = "slider"
+SUITE = containers.TaggedTasks()
+
+MJCF = """
+<mujoco model="slider">
+  <option timestep="0.02"/>
+  <worldbody>
+    <light pos="0 0 1"/>
+    <camera name="side" pos="0 -1 0.3" xyaxes="1 0 0 0 0.3 1"/>
+    <geom name="floor" type="plane" size="1 1 0.1" rgba=".3 .3 .3 1"/>
+    <body name="cart" pos="0 0 0.05">
+      <joint name="x" type="slide" axis="1 0 0" range="-0.5 0.5" limited="true" damping="1"/>
+      <geom name="cart" type="box" size="0.05 0.05 0.05" mass="1" rgba=".8 .2 .2 1"/>
+    </body>
+    <geom name="target" type="sphere" size="0.03" pos="0.2 0 0.05" contype="0" conaffinity="0"/>
+  </worldbody>
+  <actuator><motor joint="x" gear="1" ctrlrange="-1 1" ctrllimited="true"/></actuator>
+</mujoco>
+"""
+
+
+@SUITE.add("custom")
+def reach(time_limit=2, random=None, environment_kwargs=None):
+    physics = mujoco.Physics.from_xml_string(MJCF)
+    return control.Environment(physics, Reach(random=random), time_limit=time_limit, **(environment_kwargs or {}))
+
+
+class Reach(base.Task):
+    def initialize_episode(self, physics):
+        physics.named.data.qpos["x"] = self.random.uniform(-0.4, 0.4)
+        super().initialize_episode(physics)
+
+    def get_observation(self, physics):
+        x = physics.named.data.qpos["x"]  # A 1-vector, as observations are arrays.
+        return collections.OrderedDict(position=x.copy(), velocity=physics.velocity(), to_target=0.2 - x)
+
+    def get_reward(self, physics):
+        return float(rewards.tolerance(abs(0.2 - physics.named.data.qpos["x"][0]), bounds=(0, 0.05), margin=0.3))
+'''
+
+
 @pytest.fixture(scope="module")
 def project_with_toy(tmp_path_factory):
     copy = tmp_path_factory.mktemp("project") / "repo"
@@ -98,6 +150,7 @@ def project_with_toy(tmp_path_factory):
     anchor = '    "sac": "agents.sac.config:SACConfig",\n'
     assert anchor in text
     registry.write_text(text.replace(anchor, anchor + '    "toy": "agents.toy.config:ToyConfig",\n'))
+    (copy / "environments" / "tasks" / "slider.py").write_text(SLIDER_TASK)  # One file, nothing else.
     return copy
 
 
@@ -108,11 +161,13 @@ def _run(project, *args):
 def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(project_with_toy, tmp_path):
     project, workdir = project_with_toy, str(tmp_path / "toy-run")
     common = ["launch/run.py", "--config=configs/smoke.py", "--config.agent.name=toy", f"--config.workdir={workdir}"]
+    common += ["--config.env=dmc:slider-reach"]  # The task added from outside.
     done = _run(project, *common, "--config.agent.exploration_noise=0.3", "--config.num_steps=300")
     assert done.returncode == 0, done.stderr
     with open(os.path.join(workdir, "config.json")) as f:
         saved = json.load(f)
     assert saved["agent"]["name"] == "toy" and saved["agent"]["exploration_noise"] == 0.3
+    assert saved["env"] == "dmc:slider-reach"
     assert "num_action_samples" not in saved["agent"]  # SSPG's fields are not the toy's.
     with open(os.path.join(workdir, "metrics", "train.csv")) as f:
         assert "toy_metric" in f.readline()  # Its own metric reaches the CSV with no list to edit.
@@ -177,7 +232,8 @@ def test_a_logger_added_from_outside_sees_every_step_once_across_a_kill(project_
     assert anchor in text
     registry.write_text(text.replace(anchor, anchor + '    "lines": "launch.loggers.lines:Lines",\n'))
     workdir = str(tmp_path / "lines-run")
-    flags = ["agent.name=toy", "num_steps=600", "checkpoint_every=200", "eval_every=100", "progress=False"]
+    flags = ["agent.name=toy", "env=dmc:slider-reach", "num_steps=600", "checkpoint_every=200", "eval_every=100"]
+    flags += ["progress=False"]
     flags += [f"workdir={workdir}", "loggers=('csv', 'lines')"]
     cmd = [sys.executable, "launch/run.py", "--config=configs/smoke.py", *(f"--config.{f}" for f in flags)]
     cwd = os.getcwd()
