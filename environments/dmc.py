@@ -52,9 +52,16 @@ class DMCEnvironment(TaskEnvironment):
             # The base class counts agent steps; dm_control's own limit must not end first.
             task_kwargs["time_limit"] = float("inf")
         self._env = all_tasks()[(domain, task)](**task_kwargs)
-        self._keys = tuple(self._env.observation_spec().keys())
+        try:
+            observation_spec = self._env.observation_spec()  # dm_control builds it from a first observation.
+        except AttributeError as error:
+            raise ValueError(
+                f"dmc:{domain}-{task}: its task's get_observation must return numpy arrays ({error}); "
+                "see WORKSPACE.md, 'Adding a dm_control task'."
+            ) from None
+        self._keys = tuple(observation_spec.keys())
         self._slices, size = [], 0
-        for key, spec in self._env.observation_spec().items():
+        for key, spec in observation_spec.items():
             n = int(np.prod(spec.shape))
             self._slices.append((key, slice(size, size + n), len(spec.shape) > 1))
             size += n

@@ -258,3 +258,31 @@ def test_command_line_lists_names(capsys):
     assert main(["--list", "--family", "gym"]) == 0
     out = capsys.readouterr().out.split()
     assert "gym:Hopper-v5" in out and not any(n.startswith("dmc:") for n in out)
+
+
+def test_a_task_whose_observations_are_not_arrays_is_one_clear_error(monkeypatch):
+    """A user's task returning lists from get_observation: one line naming the task and the fix."""
+    import collections
+
+    from dm_control import mujoco
+    from dm_control.rl import control
+    from dm_control.suite import base
+
+    from environments import dmc
+
+    class ListTask(base.Task):
+        def get_observation(self, physics):
+            return collections.OrderedDict(position=[0.0])  # A list: dm_control needs arrays.
+
+        def get_reward(self, physics):
+            return 0.0
+
+    xml = '<mujoco><worldbody><body><joint type="slide"/><geom size="0.1"/></body></worldbody></mujoco>'
+
+    def factory(random=None, environment_kwargs=None, **kwargs):
+        physics = mujoco.Physics.from_xml_string(xml)
+        return control.Environment(physics, ListTask(random=random), **(environment_kwargs or {}))
+
+    monkeypatch.setattr(dmc, "all_tasks", lambda: {("lists", "bad"): factory})
+    with pytest.raises(ValueError, match=r"dmc:lists-bad: its task's get_observation must return numpy arrays"):
+        dmc.DMCEnvironment("lists", "bad", seed=0)
