@@ -24,9 +24,10 @@ SECTIONS = [
         "bash benchmarks/record.sh throughput_seed_groups python benchmarks/throughput.py --rounds 20",
         "Neither bar is reached. K=5 bfloat16 trains 2.22x (Walker2d-v5) and 2.39x (walker-walk) the seed-steps "
         "per second of one float32 seed, up from 1.90x and 1.96x before the speed issue; K=1 is 1.45x and 1.46x "
-        "SB3 SAC in float32, 1.60x and 1.61x in bfloat16 (paired rounds on one machine; the machine itself ran "
-        "about 1.3x faster than on the day of the old figures, torch.mm above against 207 and 496 GFLOP/s then, "
-        "so compare ratios, not rates). What each lever gave, and why the rest of the way is not there on this "
+        "SB3 SAC in float32, 1.60x and 1.61x in bfloat16 (was 1.58x and 1.53x in float32: the machine ran "
+        "this benchmark about 1.8x faster than on the day of the old figures, SB3 47 then and 88 steps/s now, "
+        "and SB3 gained more from it than we did; compare ratios within a run, not rates across days). What "
+        "each lever gave, and why the rest of the way is not there on this "
         "CPU, is in the next sections. The CUDA path was not run: no GPU was lent to the speed issue. sbx "
         "(`sbx-rl`) is not on the package index this machine reaches, so it is not timed.",
     ),
