@@ -286,7 +286,7 @@ def reading(groups, budgets, baseline: str, reference: Reference | None = None) 
             continue
         parts = [f"{k} on {', '.join(v)}" for k, v in by.items() if v and k != "cannot tell apart"]
         if by["cannot tell apart"]:
-            parts.append(f"cannot be told apart from it on {', '.join(by['cannot tell apart'])}")
+            parts.append(f"indistinguishable from it on {', '.join(by['cannot tell apart'])}")
         clauses.append(f"{task_agent} is {' and '.join(parts)}")
     sentences = []
     if clauses:

@@ -62,7 +62,7 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     reading = text.strip().splitlines()[-1]
     assert reading == (  # Two sentences: the agents against the baseline, then the baseline against the papers.
         "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
-        "and cannot be told apart from it on b-run (-50). "
+        "and indistinguishable from it on b-run (-50). "
         # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
         "Our sac, by the 95% interval of its mean over seeds, is below State SAC (a paper) on a-run (120 against "
         "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 published figures."
@@ -76,7 +76,7 @@ def test_reading_names_every_agent_in_one_sentence_and_an_agent_on_some_tasks_on
     text = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac")
     assert text == (
         "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
-        "and cannot be told apart from it on b-run (-50); sspg:official is behind on b-run (-636)."
+        "and indistinguishable from it on b-run (-50); sspg:official is behind on b-run (-636)."
     )
 
 
