@@ -10,8 +10,8 @@ import sys
 
 import pytest
 
-from launch.training import resolve
 from launch.loggers import read_rows
+from launch.training import resolve
 from launch.training.resolve import ConfigError
 from launch.training.train import train
 from tests.fakes import kill_at_checkpoint, smoke_config
