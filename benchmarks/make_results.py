@@ -41,14 +41,16 @@ SECTIONS = [
         "pass over them each way: K=5 bfloat16 goes from 2.14x to 2.48x one float32 seed in the same run, K=1 "
         "bfloat16 from 1.33x to 1.36x. In float32 the dot product stays for one seed, where it is faster "
         "(`matmul_forms` below: 23 against 40 us forward at E=2). Measured and dropped: (1) the whole MLP as "
-        "one autograd node with its backward written out (commit 2c4e237, reverted in 5a64a72): 2-5% slower "
-        "than autograd's own graph in paired rounds, K=1 float32 and K=5 bfloat16; a page-fault saving it "
-        "showed in isolation did not carry into the learner, whose allocator reuses its blocks. (2) bfloat16 "
+        "one autograd node with its backward written out (commit 2c4e237, reverted in 5a64a72): slower than "
+        "autograd's own graph in paired rounds at K=1 float32 and K=5 bfloat16 (scratch runs whose output was "
+        "not kept, so no figure is given here); a page-fault saving it showed in isolation did not carry into "
+        "the learner, whose allocator reuses its blocks. (2) bfloat16 "
         "weights cast once per optimizer step rather than per call: only the critic is used twice between two "
-        "steps of its weights, one cast of ten per update, about 1%; and the optimizer's fused kernel does not "
+        "steps of its weights, one cast of ten per update (not timed); and the optimizer's fused kernel does not "
         "move the version counter a cached copy would be keyed on, so a stale copy could go unseen: not kept. "
-        "(3) Policy metrics computed only when logged: 24 us an update at K=1, 35 us at K=5 (0.2-0.3%), and the "
-        "finiteness guard reads them every step: not worth a lazy path. (4) `torch.compile`: next section but "
+        "(3) Policy metrics computed only when logged: a handful of small ops an update (timed in a scratch run "
+        "at well under 1%, output not kept), and the finiteness guard reads them every step: not worth a lazy "
+        "path. (4) `torch.compile`: next section but "
         "one. (5) The matmul form: the next section but two.",
     ),
     (
@@ -81,8 +83,8 @@ SECTIONS = [
         "backward's transposed operands are best left as views (copying them contiguous halves the rate). So "
         "the issue's first lever is not one here: the bmm calls of the old profile were slow because of what "
         "surrounded them, not their form. The one-unit output layer: a dot product wins only in float32 at "
-        "E=2, a bmm everywhere else; float32 groups (E=10) still take the dot product, where the bmm would "
-        "save about 1% of their update, left so because no sweep trains float32 groups.",
+        "E=2, a bmm everywhere else; float32 groups (E=10) still take the dot product (slower there per the "
+        "table, by an amount of their update not timed), left so because no sweep trains float32 groups.",
     ),
     (
         "cell_layout",
