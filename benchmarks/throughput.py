@@ -31,6 +31,7 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import agents  # noqa: E402
 import environments  # noqa: E402
+from agents import precision as precisions  # noqa: E402
 
 
 def _ours(name: str, agent_config: dict, warmup: int, device: str, num_seeds: int = 1, precision: str = "float32"):
@@ -161,10 +162,13 @@ def main() -> None:
     )
     for name in args.tasks:
         torch.manual_seed(0)
-        contenders, seeds_of = {}, {}
+        contenders, seeds_of, untimed = {}, {}, []
         for group in args.groups:
             k, precision = group.split(":")
             key = f"K{k}-{precision}"
+            if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device(args.device)):
+                untimed.append(key)  # It would be refused (agents/precision.py): a float32 run under its label.
+                continue
             contenders[key] = _ours(name, {"name": "sspg"}, args.warmup, args.device, int(k), precision)
             seeds_of[key] = int(k)
         if REFERENCE not in contenders:
@@ -193,6 +197,8 @@ def main() -> None:
                 low, high = _median_interval(ratios)
                 cells.append(f"{statistics.median(ratios):>9.2f}x   {low:.2f}-{high:.2f}   ")
             print(f"{name:<20}{key:<14}{rate:>13.1f}{cells[0]}{cells[1]}")
+        for key in untimed:
+            print(f"{name:<20}{key:<14}no bfloat16 matmuls on this {args.device}: not timed")
         if sbx is None:
             print(f"{name:<20}sbx-sac       not installed (pip install sbx-rl): not timed")
 

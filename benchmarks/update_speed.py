@@ -32,6 +32,7 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import agents  # noqa: E402
 import environments  # noqa: E402
+from agents import precision as precisions  # noqa: E402
 
 
 def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int):
@@ -83,6 +84,9 @@ def main() -> None:
     contenders = {}
     for group in args.groups:
         k, precision, *variant = group.split(":")
+        if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device("cpu")):
+            print(f"{group}: no bfloat16 matmuls on this cpu: not timed")  # It would be refused (agents/precision.py).
+            continue
         learner = build(args.agent, args.env, int(k), precision, args.warmup)
         if "dotproduct" in variant:  # The critics' output layer before bfloat16 used a bmm for it.
             for critic in (learner.critic, learner.target_critic):

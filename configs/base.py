@@ -89,7 +89,9 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     # (or the `seeds` tuple), each written to <workdir>/seed<s>/; 1 is a single run in <workdir>.
     config.num_seeds = 1
     config.seeds = config_dict.placeholder(tuple)
-    config.precision = "float32"  # Or "bfloat16": the update's matmuls (agents/precision.py).
+    # The update's matmuls (agents/precision.py): unset is float32 (a resumed run keeps its own),
+    # "bfloat16" where the machine has bfloat16 matmuls (refused where not), "auto" to take it where it has.
+    config.precision = config_dict.placeholder(str)
     config.num_steps = num_steps
     config.start_steps = 10_000  # Uniform random actions first, as the authors' code.
     config.action_repeat = 1

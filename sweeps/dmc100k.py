@@ -10,7 +10,9 @@ fixed at 0.2, the paper's and the authors' setting, which the first round's `ssp
 environment; each arm's defaults as shipped, no per-task tuning. Each cell is one task x arm with
 its 5 seeds trained together, one torch thread per cell and one cell per core: that layout trained
 1.37-2.0x the seed-steps per second of one cell on both cores (`benchmarks/results/cell_layout.txt`),
-about an hour per cell, two at a time.
+about an hour per cell, two at a time. The cells pin bfloat16, so the sweep runs where the CPU has
+bfloat16 matmuls (AMX or AVX-512 BF16; the committed cells ran on a Xeon with AMX) and is refused at
+the door elsewhere, rather than add float32 cells to a bfloat16 table.
 """
 
 from ml_collections import config_dict

@@ -171,16 +171,6 @@ def test_one_unit_output_layer_is_the_same_function_as_a_dot_product_and_as_a_ma
     torch.testing.assert_close(net(x), as_matmul, rtol=1e-6, atol=1e-6)
 
 
-def test_no_bfloat16_support_is_told_once_and_runs_float32(monkeypatch, capsys):
-    monkeypatch.setattr(precision, "bfloat16_supported", lambda device: False)
-    monkeypatch.setattr(precision, "_told", set())
-    for _ in range(2):
-        context = precision.autocast(torch.device("cpu"), "bfloat16")
-        with context():
-            assert torch.mm(torch.ones(2, 2), torch.ones(2, 2)).dtype == torch.float32
-    assert capsys.readouterr().err.count("no fast bfloat16") == 1
-
-
 def _group_config(tmp_path, name="run", **overrides):
     # Hopper with random actions ends its episodes at different steps per seed, and the
     # time limit of 70 puts every checkpoint (each 200 steps) inside an episode.

@@ -282,6 +282,7 @@ BAD_SWEEPS = [
     ({"overrides": {"num_stepz": 10}}, "sweep override 'num_stepz' is not a config field"),
     ({"overrides": {"agent": {"tau": 5.0}}}, "agent.tau must be in (0, 1]"),
     ({"overrides": {"agent": {"alhpa": 0.1}}}, "sweep override 'agent.alhpa' is not a config field"),
+    ({"overrides": {"precision": "fp16"}}, "precision must be one of ('float32', 'bfloat16', 'auto')"),
     ({"seeds": [0, 0]}, "duplicates"),
     ({"base": "configs/walkr.py"}, "configs/walkr.py is not a config file for the sweep's base"),
     # Named arms: a misspelt field, an unknown config, a bad shape or name, an arm that is not defined.

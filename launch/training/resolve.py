@@ -14,9 +14,8 @@ import os
 from collections.abc import Callable
 from typing import Any
 
-from agents import registry
+from agents import precision, registry
 from agents.config import AgentConfig, AgentConfigError
-from agents.precision import PRECISIONS
 
 # Fields a rerun in the same workdir may change; any other difference is another run.
 RESUMABLE_CHANGES = (
@@ -43,9 +42,9 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
 
     Args:
       config: the run's config (ml_collections or a dict).
-      saved: the resolved config of the run this one resumes, if any: an agent field left
-        unset (None) then keeps the value that run started with, not today's default, so a
-        changed default never strands a run (a field set explicitly still has to match).
+      saved: the resolved config of the run this one resumes, if any: an agent field or the
+        precision left unset (None) then keeps the value that run started with, not today's
+        default, so a changed default never strands a run (a field set explicitly still has to match).
 
     Raises:
       ConfigError: naming the field and the fix.
@@ -74,7 +73,6 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         raise ConfigError(f"{problem} (--config.loggers=...).")
     cfg["loggers"] = list(cfg["loggers"])
     cfg["num_seeds"] = len(cfg["seeds"])
-    _check(cfg["precision"] in PRECISIONS, "precision", f"one of {PRECISIONS}", cfg["precision"])
     limit = cfg["time_limit"]
     _check(limit is None or (_is_int(limit) and limit > 0), "time_limit", "None or a positive integer", limit)
     size = cfg["video_size"]
@@ -88,6 +86,7 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
 
         if not torch.cuda.is_available():
             raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
+    cfg["precision"] = _resolve_precision(cfg.get("precision"), device, saved)
     if not cfg["workdir"]:
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
         seeds = cfg["seeds"]
@@ -98,6 +97,23 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         cfg["workdir"] = os.path.join("runs", f"{label}-{cfg['env'].replace(':', '_')}-{which}-{stamp}")
     check_workdir(cfg["workdir"])
     return cfg
+
+
+def _resolve_precision(requested: str | None, device: str, saved: dict[str, Any] | None) -> str:
+    """What the run trains in: unset is the resumed run's own, else `precision.DEFAULT`; "auto" is
+    decided here, on this machine, and saved as what it decided."""
+    if requested is None:
+        kept = saved.get("precision") if saved is not None else None
+        requested = kept if kept in precision.PRECISIONS else precision.DEFAULT
+    _check(requested in precision.CHOICES, "precision", f"one of {precision.CHOICES}", requested)
+    if requested == "float32":
+        return requested  # Without importing torch.
+    import torch
+
+    try:
+        return precision.resolve(requested, torch.device(device))
+    except precision.PrecisionError as error:
+        raise ConfigError(str(error)) from None
 
 
 def _resolve_seeds(cfg: dict[str, Any]) -> list[int]:
@@ -186,10 +202,11 @@ def write_config_json(workdir: str, cfg: dict[str, Any]) -> None:
 
 
 def kept_from_saved(config, cfg: dict[str, Any]) -> list[str]:
-    """The agent fields where `cfg` (resolved with a saved run) keeps a value other than today's default."""
+    """The agent fields and precision where `cfg` (resolved with a saved run) keeps other than today's default."""
     values = config.to_dict() if hasattr(config, "to_dict") else dict(config)
     fresh = resolve_config({**values, "workdir": cfg["workdir"]})
-    return [f"agent.{k}={v!r}" for k, v in sorted(cfg["agent"].items()) if fresh["agent"].get(k) != v]
+    kept = [f"agent.{k}={v!r}" for k, v in sorted(cfg["agent"].items()) if fresh["agent"].get(k) != v]
+    return kept + ([f"precision={cfg['precision']!r}"] if fresh["precision"] != cfg["precision"] else [])
 
 
 def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
