@@ -220,15 +220,48 @@ def _fidelity(root: str) -> list[str]:
 DMC100K = ("dmc100k", "dmc100k_official")  # The two sweeps' --dir under benchmarks/results/.
 DMC100K_FLAGS = ["--reference", "benchmarks/dmc100k_reference.json", "--baseline", "sac", "--steps", "100000"]
 DMC100K_OUT = "benchmarks/results/dmc100k/results"
-DMC100K_TABLE = " ".join(
-    ["python eval/table.py", *(f"benchmarks/results/{n}" for n in DMC100K), *DMC100K_FLAGS, "--out", DMC100K_OUT]
-)
+GYM300K = ("gym300k",)
+GYM300K_REFERENCE = "benchmarks/gym300k_reference.json"
+GYM300K_FLAGS = ["--reference", GYM300K_REFERENCE, "--baseline", "sac", "--steps", "100000", "300000"]
+GYM300K_OUT = "benchmarks/results/gym300k/results"
+
+
+def _table_command(names: tuple[str, ...], flags: list[str], out: str) -> str:
+    return " ".join(["python eval/table.py", *(f"benchmarks/results/{n}" for n in names), *flags, "--out", out])
+
+
+DMC100K_TABLE = _table_command(DMC100K, DMC100K_FLAGS, DMC100K_OUT)
+GYM300K_TABLE = _table_command(GYM300K, GYM300K_FLAGS, GYM300K_OUT)
+
+
+def _sweep_tables(names: tuple[str, ...], flags: list[str], out: str) -> tuple[str, str | None, list[str]]:
+    """How far the sweeps `sweeps/<name>.py` are (their cells under benchmarks/results/<name>), and
+    `eval/table.py`'s page of them: `(status, page, dirs)`, the page None (and said why in the status)
+    while there is none."""
+    from launch.sweeping.grid import expand, finished, load_python_file
+
+    cells = []
+    for name in names:
+        sweep = load_python_file(f"sweeps/{name}.py", "sweep file", f"sweeps/{name}.py").get_config()
+        cells += expand(sweep, os.path.join(RESULTS, name), check=False)  # Runnable here or not.
+    done = sum(finished(cell) is not None for cell in cells)
+    seeds = sorted({len(cell.seeds) for cell in cells})
+    what = f"{seeds[0]} seeds" if len(seeds) == 1 else f"{' or '.join(map(str, seeds))} seeds"
+    status = f"Cells finished: {done} of {len(cells)} (a cell is one task x arm x {what}).\n"
+    dirs = [os.path.join(RESULTS, n) for n in names if os.path.isdir(os.path.join(RESULTS, n))]
+    rel = [os.path.relpath(d, ROOT) for d in dirs]  # The page records its command: no machine's paths.
+    table = [sys.executable, os.path.join(ROOT, "eval", "table.py"), *rel, *flags, "--out", out]
+    ran = subprocess.run(table, cwd=ROOT, capture_output=True, text=True) if dirs else None
+    if ran is None or ran.returncode != 0:
+        why = ran.stderr.strip().splitlines()[-1] if ran else "no sweep folder yet"
+        return status + f"There is no table yet ({why}).\n", None, dirs
+    with open(os.path.join(ROOT, out + ".md")) as f:
+        page = f.read().split("-->", 1)[-1].strip()
+    return status, page.replace("### ", "#### ") + "\n", dirs
 
 
 def _dmc100k() -> list[str]:
     """The DMC-100k table, from the sweeps' logs: how far the campaign is, and eval/table.py's page."""
-    from launch.sweeping.grid import expand, finished, load_python_file
-
     heading = (
         "## DMC-100k: SSPG against SAC, each with a learned and a fixed temperature, and the authors' SSPG "
         "(6 tasks x 5 seeds, 100k steps)\n"
@@ -252,29 +285,54 @@ def _dmc100k() -> list[str]:
         f"(finished cells are skipped); regenerate the table and figure: `{DMC100K_TABLE}`, and this page "
         "(the temperature study's table below included): `python benchmarks/make_results.py`.\n"
     )
-    cells = [
-        cell
-        for name in DMC100K
-        for cell in expand(
-            load_python_file(f"sweeps/{name}.py", "sweep file", "sweeps/dmc100k.py").get_config(),
-            os.path.join(RESULTS, name),
-        )
-    ]
-    finished_cells = sum(finished(cell) is not None for cell in cells)
-    status = f"Cells finished: {finished_cells} of {len(cells)} (a cell is one task x arm x 5 seeds).\n"
-    dirs = [os.path.join(RESULTS, n) for n in DMC100K if os.path.isdir(os.path.join(RESULTS, n))]
-    out = os.path.join(RESULTS, "dmc100k", "results")
-    rel = [os.path.relpath(d, ROOT) for d in (*dirs, out)]  # The page records its command: no machine's paths.
-    table = [sys.executable, os.path.join(ROOT, "eval", "table.py"), *rel[:-1], *DMC100K_FLAGS, "--out", rel[-1]]
-    done = subprocess.run(table, cwd=ROOT, capture_output=True, text=True) if dirs else None
-    if done is None or done.returncode != 0:
-        why = done.stderr.strip().splitlines()[-1] if done else "no sweep folder yet"
-        return [heading, protocol, status + f"There is no table yet ({why}).\n"]
-    with open(os.path.join(RESULTS, "dmc100k", "results.md")) as f:
-        page = f.read().split("-->", 1)[-1].strip()
-    page = page.replace("### ", "#### ")
+    status, page, dirs = _sweep_tables(DMC100K, DMC100K_FLAGS, DMC100K_OUT)
+    if page is None:
+        return [heading, protocol, status]
     figure = "![DMC-100k curves](benchmarks/results/dmc100k/results.png)\n"
-    return [heading, protocol, status, page + "\n", figure, _temperature(dirs), _dmc100k_learners(dirs)]
+    return [heading, protocol, status, page, figure, _temperature(dirs), _learners(dirs, 100_000)]
+
+
+def _gym300k() -> list[str]:
+    """The Gymnasium table (the paper's claim), from its sweep's logs, as DMC-100k's."""
+    from benchmarks.gym_claim import SSPG_ARMS, claim, last_training_returns, training_table
+    from eval.plot import agent_label, find_runs, load_groups
+    from eval.table import load_reference
+    from launch.sweeping.grid import load_python_file
+
+    heading = "## Gymnasium MuJoCo v5: the paper's claim, SSPG against SAC (4 tasks x 5 seeds, 300k steps)\n"
+    protocol = (
+        'The paper claims SSPG "performs comparably or outperforms SAC in all environments" of Gym MuJoCo '
+        "(v2, training returns of five seeds, no intervals). The protocol: `sweeps/gym300k.py`, Hopper, "
+        "Walker2d, HalfCheetah and Ant v5, three arms with no per-task tuning: `sspg` (the default: alpha "
+        "learned toward -|A| on `H(.|s')`), `sspg-fixed` (alpha fixed at 0.2, the paper's and the authors' "
+        "setting, made for Gym's reward scale) and `sac` (as shipped); seeds 0-4, two to a cell, bfloat16; "
+        "deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment. "
+        "Intervals as DMC-100k's. Published SAC figures, and the aggregate's normalising scores, are "
+        "SimbaV2's SAC baseline at the same budgets on Gym **v4** (`benchmarks/gym300k_reference.json`). "
+        "Run: `python launch/sweep.py --sweep=sweeps/gym300k.py --dir=benchmarks/results/gym300k` (finished "
+        f"cells are skipped); regenerate the table and figure: `{GYM300K_TABLE}`, and this page: "
+        "`python benchmarks/make_results.py`.\n"
+    )
+    status, page, dirs = _sweep_tables(GYM300K, GYM300K_FLAGS, GYM300K_OUT)
+    if page is None:
+        return [heading, protocol, status]
+    groups = load_groups(find_runs(dirs))
+    envs = load_python_file("sweeps/gym300k.py", "sweep file").get_config().envs
+    reading = "The paper's claim, by the same intervals at 300k steps: " + (
+        claim(groups, 300_000, len(envs)) or "no arm has a verdict yet."
+    )
+    paper = load_reference(os.path.join(ROOT, GYM300K_REFERENCE)).training
+    returns = last_training_returns(find_runs(dirs), 300_000, agent_label)
+    arms = [a for a in (*SSPG_ARMS, "sac") if any(a in v for v in returns.values())]
+    training = (
+        "### The paper's metric: the return of the last training episode\n\n"
+        "Each seed's last training episode ending by 300k steps (train.csv; mean ± std over seeds, their number "
+        "in brackets), beside the paper's Table 1. The paper's figures are Gym **v2** at a budget it does not "
+        "state (its curves run past 300k), so they say where ours stand, not who wins.\n\n"
+        + training_table(returns, paper[0] if paper else None, arms)
+    )
+    figure = "![Gymnasium curves](benchmarks/results/gym300k/results.png)\n"
+    return [heading, protocol, status, page, figure, reading + "\n", training, _learners(dirs, 300_000)]
 
 
 def _temperature(dirs: list[str], step: int = 100_000) -> str:
@@ -292,7 +350,7 @@ def _temperature(dirs: list[str], step: int = 100_000) -> str:
     )
 
 
-def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
+def _learners(dirs: list[str], step: int) -> str:
     """What each agent's learner reports at `step` (train.csv), beside the entropy of a uniform policy.
 
     A policy whose entropy stays at the uniform maximum (A x log 2 on [-1, 1]^A) has not left random
@@ -314,7 +372,7 @@ def _dmc100k_learners(dirs: list[str], step: int = 100_000) -> str:
         config = read_config_json(run)
         _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
         last = [r for r in train if int(float(r["step"])) <= step]
-        # A seed that reached `step`: its last episode (1000 steps in DMC) ends within 1000 of it.
+        # A seed that reached `step`: its last episode (at most 1000 steps) ends within 1000 of it.
         if config and last and int(float(last[-1]["step"])) >= step - 1000:
             key = (config["env"], agent_label(config))
             rows.setdefault(key, []).append(last[-1])
@@ -469,6 +527,7 @@ def main() -> None:
         "Logs: `benchmarks/results/learn_td3/`.",
     )
     parts += _dmc100k()
+    parts += _gym300k()
     fidelity = os.path.join(RESULTS, "fidelity")
     if os.path.isdir(fidelity):
         parts += _fidelity(fidelity)

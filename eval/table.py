@@ -39,7 +39,7 @@ class Published:
 
     agent: str
     source: str
-    step: int
+    step: int | None  # None: the source does not state it (only training returns may lack it).
     scores: dict[str, tuple[float, float | None]]
     spread: str = "std"  # What the ± is, as the source reports it.
 
@@ -49,13 +49,16 @@ class Reference:
     """What results are held against: per-task scores to normalise by, and published figures."""
 
     normalise: dict[str, float]
-    published: tuple[Published, ...]
+    published: tuple[Published, ...]  # Evaluation returns, held against eval.csv.
+    training: tuple[Published, ...] = ()  # Returns of the last training episode (train.csv), as some papers report.
 
 
 def load_reference(path: str) -> Reference:
-    """Reads a reference file: `{"normalise": {env: score}, "published": [{agent, source, step, scores}]}`.
+    """Reads a reference file: `{"normalise": {env: score}, "published": [{agent, source, step, scores}],
+    "published_training": [...]}`, the last key's figures being returns of the last training episode
+    (their `step` may be null where the source does not state it).
 
-    Each score is a mean or `[mean, spread]`; both keys are optional. Raises RunError, in one line.
+    Each score is a mean or `[mean, spread]`; every key is optional. Raises RunError, in one line.
     """
 
     def number(value, where: str) -> float:
@@ -67,11 +70,13 @@ def load_reference(path: str) -> Reference:
     try:
         with open(path) as f:
             raw = json.load(f)
-        published = tuple(
-            Published(
+
+        def figures(p, step_optional: bool = False) -> Published:
+            step = p.get("step") if step_optional else p["step"]
+            return Published(
                 agent=str(p["agent"]),
                 source=str(p["source"]),
-                step=int(number(p["step"], f"the step of {p['agent']!r}")),
+                step=None if step is None else int(number(step, f"the step of {p['agent']!r}")),
                 scores={
                     env: (number(v[0], f"{p['agent']!r} on {env}"), number(v[1], f"{p['agent']!r}'s spread on {env}"))
                     if isinstance(v, list)
@@ -80,8 +85,9 @@ def load_reference(path: str) -> Reference:
                 },
                 spread=str(p.get("spread", "std")),
             )
-            for p in raw.get("published", [])
-        )
+
+        published = tuple(figures(p) for p in raw.get("published", []))
+        training = tuple(figures(p, step_optional=True) for p in raw.get("published_training", []))
         normalise = {env: number(v, f"the normalising score of {env}") for env, v in raw.get("normalise", {}).items()}
     except OSError as error:
         raise RunError(f"--reference {path}: {error.strerror}.") from None
@@ -94,7 +100,7 @@ def load_reference(path: str) -> Reference:
         ) from None
     if any(v <= 0 for v in normalise.values()):
         raise RunError(f"--reference {path}: every normalising score must be positive.")
-    return Reference(normalise, published)
+    return Reference(normalise, published, training)
 
 
 def _estimates(scores: dict[str, np.ndarray], reps: int = REPS, seed: int = 0):
@@ -143,7 +149,7 @@ def _cell(point: float, interval) -> str:
 
 def _budgets(groups, env: str, budgets: list[int] | None) -> list[int]:
     reached = [int(max(s["steps"])) for (e, _), seeds in groups.items() if e == env for s in has_rows(seeds)]
-    return budgets or ([max(reached)] if reached else [])
+    return sorted(budgets) if budgets else ([max(reached)] if reached else [])
 
 
 @dataclasses.dataclass
@@ -414,7 +420,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     text = tables(groups, args.steps, reference, args.baseline)
     if args.baseline:
-        text += "\n" + reading(groups, args.steps, args.baseline, reference) + "\n"
+        # At the largest budget only: verdicts of several budgets in one sentence would read as one.
+        text += "\n" + reading(groups, args.steps and [max(args.steps)], args.baseline, reference) + "\n"
     command = " ".join(["python eval/table.py", *(argv if argv is not None else sys.argv[1:])])
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     with open(out + ".md", "w") as f:

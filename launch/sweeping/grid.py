@@ -88,8 +88,9 @@ def load_python_file(path: str, what: str = "config file", example: str = "confi
     return module
 
 
-def expand(sweep, directory: str) -> list[Cell]:
-    """Every cell of `sweep` under `directory`, each config checked.
+def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
+    """Every cell of `sweep` under `directory`, each config checked unless `check` is False (a reader
+    of finished cells, which need not be runnable on this machine: bfloat16 where it has none).
 
     Raises:
       SweepError: a misspelt sweep field or override, an unknown env, agent or preset, a bad value.
@@ -131,7 +132,7 @@ def expand(sweep, directory: str) -> list[Cell]:
                     which = f"seed{group[0]}" if len(group) == 1 else f"seeds{group[0]}-{group[-1]}"
                     workdir = os.path.join(directory, env.replace(":", "_"), str(agent), which)
                     config = _cell_config(module, str(agent), arms, overrides, env, group, workdir)
-                    if group == groups[0]:  # Seeds change no field's validity: check one.
+                    if check and group == groups[0]:  # Seeds change no field's validity: check one.
                         _check(config, os.path.join(scratch, "run"), f"{env} {agent}")
                     cells.append(Cell(env, str(agent), group, workdir, config))
     return cells

@@ -1,0 +1,46 @@
+"""The paper's own claim on its own ground: SSPG against SAC on Gymnasium MuJoCo v5, 5 seeds, 300k steps.
+
+    python launch/sweep.py --sweep=sweeps/gym300k.py --dir=benchmarks/results/gym300k
+
+The paper says SSPG "performs comparably or outperforms SAC in all environments" of Gym
+MuJoCo (v2, training returns, five seeds, no intervals). Tasks: Hopper, Walker2d, HalfCheetah
+and Ant, v5. Arms: `sspg` (the default: alpha learned from 1.0 toward -|A| on H(s')),
+`sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting, made for Gym's reward
+scale) and `sac` (as shipped). Seeds 0-4 for every arm; defaults as shipped, no per-task tuning.
+Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment;
+train.csv logs each training episode's return beside it (the paper's metric).
+
+Layout, and what it costs. A cell must finish inside one session (a fresh machine keeps no
+checkpoints), so the seeds go two to a cell: (0, 1), (2, 3) and (4), 36 cells, one torch thread
+each, two at a time, in bfloat16 (so, as `sweeps/dmc100k.py`, only where the CPU has bfloat16
+matmuls; elsewhere the sweep is refused at the door). The estimate behind it, from committed
+measurements on the 2-core Xeon with AMX: the DMC-100k `sspg` walker-walk cell (5 seeds) took
+4726 s for 100k steps, 47 ms a step two cells at a time (its `cell.json`); a K=2 bfloat16 update
+costs 0.56x a K=5 one and K=1 0.36x (`benchmarks/results/update_speed_groups.txt`). So a 5-seed
+cell would take about 3.9 h for 300k steps, longer than a session; if the whole step scales as
+the update does, a 2-seed cell about 2.2 h and the 1-seed cell about 1.4 h (estimates: the first
+cells' `cell.json` measure them). In all about 70 cell-hours, 35 hours of the machine two cells at
+a time.
+"""
+
+from ml_collections import config_dict
+
+FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' temperature (main.py --alpha).
+
+
+def get_config():
+    sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
+    sweep.base = "configs/walker2d.py"  # Every Gym config is base.make with its env: the cells set theirs.
+    sweep.envs = ("gym:Hopper-v5", "gym:Walker2d-v5", "gym:HalfCheetah-v5", "gym:Ant-v5")
+    sweep.agents = ("sspg", "sspg-fixed", "sac")
+    sweep.arms = {"sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA}}
+    sweep.seeds = (0, 1, 2, 3, 4)
+    sweep.seeds_per_cell = 2
+    sweep.overrides = {
+        "num_steps": 300_000,
+        "eval_every": 10_000,
+        "eval_episodes": 10,
+        "checkpoint_every": 10_000,
+        "precision": "bfloat16",
+    }
+    return sweep

@@ -1,0 +1,85 @@
+"""The Gymnasium table's reading, from small hand-written logs: the paper's claim per arm, and the paper's metric."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from benchmarks.gym_claim import claim, last_training_returns, training_table
+from eval.plot import agent_label, find_runs, load_groups
+from eval.table import Published, load_reference, reading
+
+TASKS = ("gym:Hopper-v5", "gym:Ant-v5")
+
+
+def _run(root, env, arm, seed, final, train_rows=()):
+    """A run of `arm` (a plain agent, or `<agent>-<x>` as a sweep arm labels it) evaluating `final` at 300k."""
+    name = arm.split("-")[0]
+    run = root / env.replace(":", "_") / arm / f"seed{seed}"
+    os.makedirs(run / "metrics")
+    config = {"env": env, "agent": {"name": name}, "variant": "" if arm == name else arm, "seed": seed}
+    (run / "config.json").write_text(json.dumps(config))
+    (run / "metrics" / "eval.csv").write_text(f"step,eval_return_mean\n100000,{final / 2}\n300000,{final}\n")
+    rows = "".join(f"{step},{ret}\n" for step, ret in train_rows)
+    (run / "metrics" / "train.csv").write_text("step,episode_return\n" + rows)
+
+
+def _groups(root):
+    return load_groups(find_runs([str(root)]))
+
+
+# sspg's and sspg-fixed's returns per task against sac's (1000, 1010, 990): what the claim sentence says.
+CLAIMS = [
+    ({"gym:Hopper-v5": 3000, "gym:Ant-v5": 1000}, "sspg the paper's claim holds here: it is ahead of or"),
+    (
+        {"gym:Hopper-v5": 3000, "gym:Ant-v5": 100},
+        "sspg the paper's claim does not hold here: it is behind sac on Ant-v5",
+    ),
+    ({"gym:Hopper-v5": 1000}, "sspg the claim is not decided yet: behind on none of the 1 of 2 tasks"),
+]
+
+
+@pytest.mark.parametrize("sspg,expected", CLAIMS)
+def test_the_claim_holds_for_an_arm_behind_on_no_task_and_waits_for_every_task(tmp_path, sspg, expected):
+    for env in TASKS:
+        for seed, offset in enumerate((0, 10, -10)):
+            _run(tmp_path, env, "sac", seed, 1000 + offset)
+            if env in sspg:
+                _run(tmp_path, env, "sspg", seed, sspg[env] + offset)
+    text = claim(_groups(tmp_path), 300_000, len(TASKS))
+    assert text.startswith("For " + expected), text
+    assert "sspg-fixed" not in text  # An arm with no runs says nothing.
+
+
+def test_the_reading_of_several_budgets_gives_the_verdicts_of_the_largest_only(tmp_path):
+    """At 100k sspg's mean (1500) is ahead of sac's (500); at 300k (3000 against 1000) too, by another margin."""
+    for seed, offset in enumerate((0, 10, -10)):
+        _run(tmp_path, "gym:Hopper-v5", "sac", seed, 1000 + offset)
+        _run(tmp_path, "gym:Hopper-v5", "sspg", seed, 3000 + offset)
+    text = reading(_groups(tmp_path), [300_000], "sac")
+    assert text.startswith("At 300000 steps,") and "Hopper-v5 (+2000)" in text and "+1000" not in text
+
+
+def test_the_last_training_episode_counts_seeds_that_reached_the_budget_beside_the_paper(tmp_path):
+    _run(tmp_path, "gym:Hopper-v5", "sspg", 0, 1, [(299_500, 3000.0), (300_400, 9999.0)])  # The row past it: out.
+    _run(tmp_path, "gym:Hopper-v5", "sspg", 1, 1, [(299_800, 3400.0)])
+    _run(tmp_path, "gym:Hopper-v5", "sspg", 2, 1, [(150_000, 500.0)])  # Short of the budget: left out.
+    _run(tmp_path, "gym:Hopper-v5", "sac", 0, 1, [(300_000, 2000.0)])
+    scores = last_training_returns(find_runs([str(tmp_path)]), 300_000, agent_label)
+    np.testing.assert_array_equal(np.sort(scores["gym:Hopper-v5"]["sspg"]), [3000.0, 3400.0])
+    paper = load_reference("benchmarks/gym300k_reference.json").training[0]
+    assert paper.step is None and paper.scores["gym:Hopper-v5"] == (3555.4, 22.7)  # Table 1, Gym v2.
+    table = training_table(scores, paper, ["sspg", "sspg-fixed", "sac"])
+    assert "| gym:Hopper-v5 | 3555 ± 23 | 3200 ± 200 (2) | - | 2000 ± 0 (1) |" in table
+
+
+def test_a_training_figure_without_a_step_is_read_and_an_evaluation_figure_must_have_one(tmp_path):
+    from eval.plot import RunError
+
+    path = tmp_path / "ref.json"
+    path.write_text(json.dumps({"published_training": [{"agent": "p", "source": "s", "scores": {"gym:Ant-v5": 1}}]}))
+    assert load_reference(str(path)).training == (Published("p", "s", None, {"gym:Ant-v5": (1.0, None)}),)
+    path.write_text(json.dumps({"published": [{"agent": "p", "source": "s", "scores": {"gym:Ant-v5": 1}}]}))
+    with pytest.raises(RunError, match="is not a reference file"):
+        load_reference(str(path))
