@@ -12,6 +12,9 @@ mkdir -p benchmarks/results
   echo "\$ $*"
   commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
   [ -z "$(git status --porcelain -- agents environments benchmarks/*.py 2>/dev/null)" ] || commit="$commit+changes"
-  echo "# $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) CPU cores, $(python -c 'import platform; print(platform.processor() or platform.machine())'), commit $commit"
+  # The CPU's model and whether it has bfloat16 matmuls: machines differ, and a ratio holds for its own.
+  cpu=$(grep -m1 "model name" /proc/cpuinfo 2>/dev/null | cut -d: -f2- | sed 's/^ *//' || true)
+  bf16=$(python -c 'import torch; print("with" if torch.ops.mkldnn._is_mkldnn_bf16_supported() else "without")' 2>/dev/null || echo "unknown")
+  echo "# $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) CPU cores, ${cpu:-$(uname -m)}, $bf16 bfloat16 matmuls, commit $commit"
   "$@" 2>&1 | grep -v -i -E "warn|^\s*$|UserWarning|^USDT:|torch._dynamo hit config|^W[0-9]{4} "
 } | tee "$out"
