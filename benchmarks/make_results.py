@@ -523,8 +523,11 @@ def main() -> None:
         "else default, 3 seeds trained as one group, float32. Regenerate: `python benchmarks/learn.py --env "
         "gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 --eval-every 2000 --agent td3 --seeds 0 1 2 "
         "--set actor_lr=1e-3 critic_lr=1e-3 --group --out benchmarks/results/learn_td3` and the same with "
-        "`--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`. "
-        "Logs: `benchmarks/results/learn_td3/`.",
+        "`--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`, and on cartpole-swingup "
+        "three more seeds (`--seeds 3 4 5`, on another machine, an AMD EPYC: float32, so only rounding differs). "
+        "Logs: `benchmarks/results/learn_td3/`. TD3 misses the cartpole-swingup bar: its six seeds end at 462-806 "
+        "(SAC's three at 761-812, SSPG's at 709-769): it learns the task more slowly than both at this budget. "
+        "Its defaults are kept as published rather than tuned to one task's bar.",
     )
     parts += _dmc100k()
     parts += _gym300k()
