@@ -100,3 +100,11 @@ def test_a_sweep_asking_for_bfloat16_where_there_is_none_is_refused_at_the_door(
     with pytest.raises(grid.SweepError, match="cell dmc:cartpole-swingup sspg: precision='bfloat16' but this cpu"):
         grid.expand(sweep, str(tmp_path / "out"))
     assert not (tmp_path / "out").exists()
+
+
+def test_a_bfloat16_run_resumed_where_there_is_none_says_where_it_can_go_on(tmp_path, monkeypatch):
+    _supported(monkeypatch, False)
+    config = smoke_config(tmp_path)
+    saved = {**resolve_config(config), "precision": "bfloat16"}
+    with pytest.raises(ConfigError, match="this run trained in bfloat16 .* resume it on one that has them"):
+        resolve_config(config, saved=saved)

@@ -102,6 +102,7 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
 def _resolve_precision(requested: str | None, device: str, saved: dict[str, Any] | None) -> str:
     """What the run trains in: unset is the resumed run's own, else `precision.DEFAULT`; "auto" is
     decided here, on this machine, and saved as what it decided."""
+    kept = None
     if requested is None:
         kept = saved.get("precision") if saved is not None else None
         requested = kept if kept in precision.PRECISIONS else precision.DEFAULT
@@ -113,6 +114,11 @@ def _resolve_precision(requested: str | None, device: str, saved: dict[str, Any]
     try:
         return precision.resolve(requested, torch.device(device))
     except precision.PrecisionError as error:
+        if kept:  # Asking for float32 would be another run: the way on is another machine or workdir.
+            raise ConfigError(
+                "this run trained in bfloat16 and this machine has no bfloat16 matmuls: resume it on one that "
+                "has them, or train a new run in float32 (another --config.workdir)."
+            ) from None
         raise ConfigError(str(error)) from None
 
 
