@@ -25,6 +25,9 @@ from launch.training.workdir_lock import WorkdirLock
 from tests.fakes import fake_run, smoke_config
 from tests.test_sweep import _sweep_file
 
+# Sweeps start a local Ray each: these files run on one test worker, never two Rays at once.
+pytestmark = pytest.mark.xdist_group("ray")
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SWEEP = os.path.join(ROOT, "launch", "sweep.py")
 RUN = os.path.join(ROOT, "launch", "run.py")

@@ -17,6 +17,9 @@ from launch.training import checkpoints
 from launch.training.train import train
 from tests.fakes import smoke_config
 
+# Sweeps start a local Ray each: these files run on one test worker, never two Rays at once.
+pytestmark = pytest.mark.xdist_group("ray")
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SWEEP = os.path.join(ROOT, "launch", "sweep.py")
 GRID = ("dmc:cartpole-swingup", "dmc:point_reach-easy"), ("sspg", "sac"), (0, 1)
