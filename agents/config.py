@@ -25,10 +25,14 @@ class AgentConfig:
     """The base of every agent config.
 
     Subclasses add fields (with defaults) and extend `validate`; `LEARNER` names the
-    learner class as `module:Class`, imported only when an agent is built.
+    learner class as `module:Class`, imported only when an agent is built. `PRESETS`
+    names settings of the agent's own fields (its authors' published ones, where the
+    defaults depart from them): each is a config variant, `configs/walker.py:<name>`,
+    whose name no other agent or preset has.
     """
 
     LEARNER: ClassVar[str] = ""
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
 
     def __post_init__(self):
         for field in dataclasses.fields(self):

@@ -45,6 +45,15 @@ def learner_class(config: AgentConfig) -> type:
     return _load(type(config).LEARNER)
 
 
+def presets() -> dict[str, dict[str, Any]]:
+    """Every agent's own presets (its config class's `PRESETS`) as dotted config fields, `agent.name` included."""
+    found: dict[str, dict[str, Any]] = {}
+    for name in AGENTS:
+        for preset, fields in config_class(name).PRESETS.items():
+            found[preset] = {"agent.name": name, **{f"agent.{field}": value for field, value in fields.items()}}
+    return found
+
+
 def all_fields() -> dict[str, type]:
     """Every registered agent's fields and their types (the agent sub-config of a config file)."""
     fields: dict[str, type] = {}

@@ -12,6 +12,7 @@ Variants (the config parameter): an agent name (`sspg`, `sac`, ...) or a preset:
     Generalized-Maximum-Entropy-RL` at e0dc8af: main.py, sspg.py, model.py).
   paper: SSPG as the paper reads: section 6.1's closed-form entropy, eq. 14
     reparameterised, eq. 15 in the critic; N is not given in its text, so N = 1.
+and every agent's own presets (its config class's `PRESETS`, `registry.presets()`).
 """
 
 from __future__ import annotations
@@ -57,6 +58,11 @@ PAPER = {
 PRESETS = {"official": OFFICIAL, "paper": PAPER}
 
 
+def presets() -> dict[str, dict]:
+    """Every preset a variant may name: SSPG's above, and each agent's own."""
+    return {**PRESETS, **registry.presets()}
+
+
 def agent_config(name: str = "sspg") -> config_dict.ConfigDict:
     """The agent sub-config: `name`, and every registered agent's fields as typed placeholders."""
     registry.config_class(name)  # A bad name fails here, with the list of agents.
@@ -76,11 +82,13 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
       num_steps: environment steps to train for.
     """
     variant = variant or "sspg"
-    if variant not in PRESETS and variant not in registry.AGENTS:
+    known = presets()
+    if variant not in known and variant not in registry.AGENTS:
         raise ValueError(
             f"Unknown config variant {variant!r}: expected an agent ({', '.join(registry.AGENTS)}) "
-            f"or a preset ({', '.join(PRESETS)})."
+            f"or a preset ({', '.join(known)})."
         )
+    preset = known.get(variant)
     config = config_dict.ConfigDict()
     config.name = name if variant in ("sspg", "") else f"{name}-{variant}"
     config.env = env
@@ -110,10 +118,10 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     config.loggers = ("csv", "tensorboard")
     # A label of the agent's variant, in plots and tables (`sspg:official`): the preset that set
     # its fields, or a name of yours (`--config.variant=my-ablation`); empty for an agent's defaults.
-    config.variant = variant if variant in PRESETS else ""
-    config.agent = agent_config(variant if variant not in PRESETS else "sspg")
-    if variant in PRESETS:
-        apply(config, PRESETS[variant])
+    config.variant = variant if preset else ""
+    config.agent = agent_config(preset["agent.name"] if preset else variant)
+    if preset:
+        apply(config, preset)
     config.lock()
     return config
 

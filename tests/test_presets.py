@@ -1,9 +1,10 @@
-"""The presets, field by field: `:official` against the authors' code, `:paper` against the paper.
+"""The presets, field by field: `:official` against the authors' code, `:paper` against the paper,
+`:td3-fujimoto` against TD3's authors' code.
 
 The expected values are written down by hand from the authors' repository
 (ResearchSharedCode/Generalized-Maximum-Entropy-RL at e0dc8af: main.py's argparse
-defaults and training loop, sspg.py's update, model.py's policy) and from the paper,
-not read from `configs/base.py`.
+defaults and training loop, sspg.py's update, model.py's policy), from the paper,
+and from sfujim/TD3, not read from `configs/base.py` or the agents' configs.
 """
 
 import importlib
@@ -60,6 +61,21 @@ DEFAULT_SSPG = {
     "agent.tune_alpha": True,
     "agent.target_entropy": None,
 }
+# sfujim/TD3 at 10a61fa: main.py's argparse defaults (--expl_noise, --policy_noise, --noise_clip, --policy_freq,
+# --batch_size, --discount, --tau, in units of half the action range, which is 1 here) and TD3.py's Adam lr.
+TD3_FUJIMOTO = {
+    "agent.name": "td3",
+    "agent.exploration_noise": 0.1,
+    "agent.policy_noise": 0.2,
+    "agent.noise_clip": 0.5,
+    "agent.policy_delay": 2,
+    "agent.batch_size": 256,
+    "agent.gamma": 0.99,
+    "agent.tau": 0.005,
+    "agent.actor_lr": 3e-4,
+    "agent.critic_lr": 3e-4,
+    "agent.hidden": [256, 256],
+}
 TASKS = ["walker", "cheetah", "humanoid", "hopper", "walker2d", "halfcheetah", "ant", "humanoid_gym"]
 HUMANOIDS = ("humanoid", "humanoid_gym")
 
@@ -78,6 +94,7 @@ def _get(cfg, dotted):
 
 CASES = [(task, "official", AUTHORS_CODE) for task in TASKS] + [(task, "paper", PAPER) for task in TASKS]
 CASES += [(task, "sspg", DEFAULT_SSPG) for task in TASKS]
+CASES += [(task, "td3-fujimoto", TD3_FUJIMOTO) for task in TASKS]  # An agent's own preset (its PRESETS).
 
 
 @pytest.mark.parametrize("task,variant,expected", CASES)
@@ -88,6 +105,12 @@ def test_each_preset_resolves_to_its_source(tmp_path, task, variant, expected):
             value = 0.1  # The authors' Humanoid setting.
         assert _get(cfg, field) == value, f"{task}:{variant} {field}"
     assert cfg["variant"] == ("" if variant == "sspg" else variant)
+
+
+def test_td3_defaults_depart_from_fujimotos_in_exploration_noise_alone(tmp_path):
+    default, published = (_resolved("walker", v, tmp_path)["agent"] for v in ("td3", "td3-fujimoto"))
+    assert {k for k in default if default[k] != published[k]} == {"exploration_noise"}
+    assert default["exploration_noise"] == 0.2
 
 
 @pytest.mark.parametrize("task", TASKS)

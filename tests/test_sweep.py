@@ -296,6 +296,7 @@ BAD_SWEEPS = [
     ({"agents": ["x"], "arms": {"x": {"config": "sacc"}}}, "sweep arm 'x' (config 'sacc')"),
     ({"agents": ["x"], "arms": {"x": {"config": "sac", "overides": {}}}}, "sweep arm 'x' must be {'config'"),
     ({"agents": ["sac"], "arms": {"sac": {"config": "sac"}}}, "has an agent's or preset's own name"),
+    ({"agents": ["td3-fujimoto"], "arms": {"td3-fujimoto": {"config": "td3"}}}, "has an agent's or preset's own name"),
     ({"agents": ["a/b"], "arms": {"a/b": {"config": "sac"}}}, "must be a plain folder name"),
     ({"agents": ["sac-fixd"], "arms": {"sac-fixed": {"config": "sac"}}}, "sweep agent 'sac-fixd'"),
     ({"agents": ["sspg", "sspg"]}, "sweep.agents holds duplicates"),

@@ -157,7 +157,7 @@ def _arms(raw) -> dict[str, Arm]:
     for name, arm in raw.items():
         if not isinstance(name, str) or not name or name != os.path.basename(name) or name.startswith("."):
             raise SweepError(f"sweep arm name {name!r} must be a plain folder name, e.g. 'sac-fixed'.")
-        if name in base.PRESETS or name in registry.AGENTS:
+        if name in base.presets() or name in registry.AGENTS:
             raise SweepError(f"sweep arm {name!r} has an agent's or preset's own name: call it e.g. '{name}-mine'.")
         if not isinstance(arm, dict) or "config" not in arm or set(arm) - set(ARM_FIELDS):
             raise SweepError(
