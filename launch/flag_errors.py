@@ -27,10 +27,15 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
         file_arg = next((a.split("=", 1)[1] for a in argv[1:] if a.startswith(f"--{flag}=")), None)
         if file_arg is not None and not os.path.isfile(file_arg.split(":", 1)[0]):
             fail(f"{flag} file {file_arg.split(':', 1)[0]} does not exist (e.g. --{flag}={example})")
+        in_file = False  # The config file itself failed (not an override): the message names the file.
         try:
             return flags.FLAGS(argv)
         except flags.Error as error:
             message = str(error)
+            if "Traceback (most recent call last)" in message:  # The config file's get_config raised:
+                in_file = True
+                message = message.strip().splitlines()[-1]  # its exception's own line, `ValueError: ...`.
+                message = message.split(": ", 1)[-1] if message.split(":")[0].isidentifier() else message
         except SyntaxError as error:
             message = f"{flag} file {error.filename} has a syntax error at line {error.lineno}: {error.msg}"
         except (AttributeError, KeyError, TypeError, ValueError, NameError, ImportError) as error:
@@ -40,6 +45,7 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
                 message = f"no such {flag} field: {name}"
         message = " ".join(message.replace("\\n", " ").replace("\\'", "'").replace("\n", " ").split())
         overrides = [a.split("=")[0] for a in argv[1:] if a.startswith(f"--{flag}.")]
-        fail(f"bad {flag} ({', '.join(overrides) or file_arg or flag}): {message}")
+        where = file_arg if in_file else ", ".join(overrides) or file_arg or flag
+        fail(f"bad {flag} ({where}): {message}")
 
     return parse

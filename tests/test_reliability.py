@@ -90,6 +90,12 @@ def test_missing_and_broken_config_files_are_one_line(tmp_path, tool, flag):
     assert not (tmp_path / "out").exists()
 
 
+def test_an_unknown_config_variant_is_its_own_message_without_the_traceback(tmp_path):
+    done = _cli(RUN, f"--config={SMOKE}:td3-fujimot", f"--config.workdir={tmp_path / 'run'}")
+    _one_line_error(done, f"bad config ({SMOKE}:td3-fujimot): Unknown config variant 'td3-fujimot': expected an agent")
+    assert "Traceback" not in done.stderr and "td3-fujimoto" in done.stderr  # The presets are listed.
+
+
 def test_a_workdir_that_is_a_file_is_refused(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
