@@ -474,30 +474,28 @@ def _against_default(groups) -> str:
 
 def _first_at(root: str, env: str, agent: str, threshold: float) -> str:
     """A sentence: the first evaluation step at which the mean over seeds reaches `threshold`, and the last."""
-    import numpy as np
+    from eval.plot import aggregate, find_runs, load_groups
 
-    from eval.plot import find_runs, load_groups
-
-    if not os.path.isdir(root):
-        return ""
     seeds = load_groups(find_runs([root])).get((env, agent), [])
-    steps = sorted(set.intersection(*(set(s["steps"].tolist()) for s in seeds))) if seeds else []
-    if not steps:
+    steps, means, _ = aggregate(seeds)
+    if not len(steps):
         return ""
-    means = [np.mean([s["returns"][list(s["steps"]).index(t)] for s in seeds]) for t in steps]
     first = next((t for t, m in zip(steps, means) if m >= threshold), None)
     reached = f"first reaches {threshold:g} at {first} steps" if first else f"does not reach {threshold:g}"
-    return f"the mean of its {len(seeds)} seeds {reached}, and ends at {means[-1]:.0f} at {steps[-1]} steps."
+    return f"On {env} the mean of its {len(seeds)} seeds {reached}, and ends at {means[-1]:.0f} at {steps[-1]} steps."
 
 
-def _learning(name: str, heading: str, text: str) -> list[str]:
-    """A learning section: its curves drawn from `benchmarks/results/<name>/`, its table against the bars."""
+def _learning(name: str, heading: str, text: str, first_at: tuple | None = None) -> list[str]:
+    """A learning section: its curves drawn from `benchmarks/results/<name>/`, its table against the bars;
+    `first_at=(env, agent, threshold)` adds the sentence of `_first_at` to the text."""
     root = os.path.join(RESULTS, name)
     if not os.path.isdir(root):
         return []
     from benchmarks.learn_table import table
 
     _plot_curves(root)
+    if first_at:
+        text = f"{text} {_first_at(root, *first_at)}"
     return [f"{heading}\n", f"{text}\n", table(root), f"![learning curves](benchmarks/results/{name}/curves.png)\n"]
 
 
@@ -560,9 +558,9 @@ def main() -> None:
         "gym:InvertedPendulum-v5 --steps 20000 --start-steps 1000 --eval-every 2000 --agent td3 --seeds 0 1 2 "
         "--set actor_lr=1e-3 critic_lr=1e-3 --group --out benchmarks/results/learn_td3` and the same with "
         "`--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`, for `--seeds 0 1 2` "
-        "and `--seeds 3 4 5`. Logs: `benchmarks/results/learn_td3/`. On cartpole-swingup "
-        + _first_at(os.path.join(RESULTS, "learn_td3"), *td3_bar)
-        + " SAC's and SSPG's first steps at the bar: the table under \"Does it learn?\".",
+        "and `--seeds 3 4 5`. Logs: `benchmarks/results/learn_td3/`. SAC's and SSPG's first steps at the bar: "
+        "the table under \"Does it learn?\".",
+        first_at=td3_bar,
     )
     parts += _learning(
         "learn_td3_fujimoto",
@@ -570,17 +568,17 @@ def main() -> None:
         "The same commands, run before the default changed, with Fujimoto et al.'s exploration noise 0.1 (each "
         "run's `config.json` says `td3` with `exploration_noise: 0.1`; `--agent td3-fujimoto` reruns them). Seeds "
         "0-2 ran on the Xeon, 3-5 on the AMD EPYC: float32, so only rounding differs. Logs: "
-        "`benchmarks/results/learn_td3_fujimoto/`. On cartpole-swingup "
-        + _first_at(os.path.join(RESULTS, "learn_td3_fujimoto"), *td3_bar)
-        + " The bar is 700 by 50000 steps, as SAC's and SSPG's.",
+        "`benchmarks/results/learn_td3_fujimoto/`. The bar is 700 by 50000 steps, as SAC's and SSPG's.",
+        first_at=td3_bar,
     )
     parts += _learning(
         "learn_td3_fujimoto_100k",
         "#### TD3 as published on cartpole-swingup past the bar's budget",
         "Seeds 3-5 of the runs above resumed from their 50k checkpoints to 100k steps (the same command with "
         "`--seeds 3 4 5 --steps 100000 --out benchmarks/results/learn_td3_fujimoto_100k`, float32, the AMD EPYC). "
-        "Logs: `benchmarks/results/learn_td3_fujimoto_100k/`. The table holds them to the bar's budget; past it, "
-        + _first_at(os.path.join(RESULTS, "learn_td3_fujimoto_100k"), *td3_bar),
+        "Logs: `benchmarks/results/learn_td3_fujimoto_100k/`. The table holds them to the bar's budget; the next "
+        "sentence does not.",
+        first_at=td3_bar,
     )
     parts += _dmc100k()
     parts += _gym300k()

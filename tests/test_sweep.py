@@ -183,7 +183,8 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
 def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_path):
     # A sweep in the background ignores Ctrl-C's SIGINT, so `kill PID` is how it is stopped. One cell at a
     # time, so one runs and the other waits: a stop must not trip over the cell that has not started. One
-    # thread a cell: with a cell on both cores, this test took 225 s beside the other test worker, 58 s alone.
+    # thread a cell: a cell on both cores beside the other test worker made this test 4x slower than alone
+    # (benchmarks/results/test_durations.txt).
     overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100, "threads": 1}
     sweep = _sweep_file(tmp_path, seeds=[0, 1], overrides=overrides)
     directory = str(tmp_path / "out")
