@@ -559,7 +559,7 @@ def main() -> None:
         "--set actor_lr=1e-3 critic_lr=1e-3 --group --out benchmarks/results/learn_td3` and the same with "
         "`--env dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500`, for `--seeds 0 1 2` "
         "and `--seeds 3 4 5`. Logs: `benchmarks/results/learn_td3/`. SAC's and SSPG's first steps at the bar: "
-        "the table under \"Does it learn?\".",
+        'the table under "Does it learn?".',
         first_at=td3_bar,
     )
     parts += _learning(
