@@ -33,6 +33,7 @@ def make_agent(
     start_steps: int = 10_000,
     device: str = "cpu",
     precision: str = "float32",
+    compile: bool = False,
 ) -> Agent:
     """An agent of K = len(seeds) independent seeds for `environment`'s specs.
 
@@ -45,6 +46,7 @@ def make_agent(
       start_steps: environment steps of uniform random actions before the policy acts.
       device: where the networks live ("cpu", "cuda", ...).
       precision: "float32", or "bfloat16" for the update's matmuls.
+      compile: run the learner's update as one compiled graph (`agents.compiled`).
     """
     if isinstance(config, dict):
         config = registry.resolve(config)
@@ -52,7 +54,14 @@ def make_agent(
     replay = ReplayBuffer(config.replay_size, obs_dim, action_shape[0], seeds=seeds, device=device)
     learner_class = registry.learner_class(config)
     learner = learner_class(
-        obs_dim, action_shape[0], replay, config, device=device, seeds=tuple(seeds), precision=precision
+        obs_dim,
+        action_shape[0],
+        replay,
+        config,
+        device=device,
+        seeds=tuple(seeds),
+        precision=precision,
+        compile=compile,
     )
     adders = [NStepTransitionAdder(replay, n_step=config.n_step, gamma=config.gamma, lane=k) for k in range(len(seeds))]
     actor = FeedForwardActor(learner.policy, adders)

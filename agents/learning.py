@@ -18,9 +18,11 @@ from typing import Any
 
 import torch
 
+from agents.compiled import CompiledUpdate
 from agents.config import MaxEntropyConfig, OffPolicyConfig
 from agents.core import Learner
 from agents.networks import LOG_STD_MAX, TanhGaussianPolicy, TwinCritic, init_generators
+from agents.noise import SeedNoise
 from agents.optim import LeanAdam
 from agents.precision import autocast
 from agents.replay import Batch, ReplayBuffer
@@ -47,6 +49,7 @@ class OffPolicyLearner(Learner, abc.ABC):
         *,
         seeds: tuple[int, ...] = (0,),
         precision: str = "float32",
+        compile: bool = False,
     ):
         """Args:
         obs_dim, action_dim: the environment's sizes.
@@ -55,6 +58,7 @@ class OffPolicyLearner(Learner, abc.ABC):
         device: where the networks live.
         seeds: one per member of the group; seed k's initial weights and noise come from `seeds[k]`.
         precision: "float32", or "bfloat16" for the update's matmuls (`agents.precision`).
+        compile: run `update` as one compiled graph (`agents.compiled`), from the first `step`.
         """
         self.config = config
         self.device = torch.device(device)
@@ -75,9 +79,9 @@ class OffPolicyLearner(Learner, abc.ABC):
         self.critic = self.critic.to(self.device)
         # Each seed's sampling noise from its own generator, seeded from its own stream; the
         # policy draws from them, so seeds stay independent whatever the group.
-        self.noise = [
+        self.noise = SeedNoise(
             torch.Generator(self.device).manual_seed(int(torch.randint(2**62, (), generator=g))) for g in generators
-        ]
+        )
         self.policy.noise = self.noise
         self.actor_optimizer = LeanAdam(self.policy.parameters(), config.actor_lr, self.device)
         self.critic_optimizer = LeanAdam(self.critic.parameters(), config.critic_lr, self.device)
@@ -88,7 +92,9 @@ class OffPolicyLearner(Learner, abc.ABC):
         self.register("critic_optimizer", self.critic_optimizer)
         self.register("noise", self.noise)
         self._critic_params = list(self.critic.parameters())
+        self._policy_params = list(self.policy.parameters())
         self.num_updates = 0
+        self.compiled = CompiledUpdate(self) if compile else None
 
     @classmethod
     def make_policy(
@@ -158,9 +164,19 @@ class OffPolicyLearner(Learner, abc.ABC):
 
     def step(self) -> dict[str, Any]:
         """One update of every seed; metrics are `[K]` tensors, seed k's at index k."""
-        metrics = self.update(self.replay.sample(self.batch_size))
+        batch = self.replay.sample(self.batch_size)
+        self.schedule()
+        metrics = self.update(batch) if self.compiled is None else self.compiled(batch)
         self.num_updates += 1
         return metrics
+
+    def schedule(self) -> None:
+        """Sets, from `num_updates`, the flags the next `update` branches on (TD3's delayed actor).
+
+        Called before every update. An update branches on such a flag rather than on the count
+        itself: a compiled update is specialised on the Python values it reads, so a flag gives one
+        graph per branch where the count would give one per step (`agents/compiled.py`).
+        """
 
     @abc.abstractmethod
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
@@ -169,25 +185,23 @@ class OffPolicyLearner(Learner, abc.ABC):
     def critic_step(self, loss: torch.Tensor) -> None:
         """One Adam step on the critics for the per-seed losses `[K]` (their sum: each seed's gradient is its own)."""
         self.critic_optimizer.zero_grad(set_to_none=True)
-        loss.sum().backward()
+        loss.sum().backward(inputs=self._critic_params)
         self.critic_optimizer.step()
 
     def actor_step(self, loss: torch.Tensor) -> None:
-        """One Adam step on the policy for the per-seed losses `[K]`."""
+        """One Adam step on the policy for the per-seed losses `[K]`; only the policy's gradients are computed."""
         self.actor_optimizer.zero_grad(set_to_none=True)
-        loss.sum().backward()
+        loss.sum().backward(inputs=self._policy_params)
         self.actor_optimizer.step()
 
     def frozen_critic(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Each critic's `Q_j(s, a)`, `[K, J, *batch]`, for the actor: gradients reach `action`, not the critics."""
-        for p in self._critic_params:
-            p.requires_grad_(False)
-        try:
-            with self.autocast():
-                return self.critic(obs, action)
-        finally:
-            for p in self._critic_params:
-                p.requires_grad_(True)
+        """Each critic's `Q_j(s, a)`, `[K, J, *batch]`, for the actor: gradients reach `action`, not the critics.
+
+        The critics are not frozen by toggling `requires_grad` (a compiled update cannot):
+        `actor_step` differentiates with respect to the policy's parameters alone.
+        """
+        with self.autocast():
+            return self.critic(obs, action)
 
     def frozen_critic_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """`min_j Q_j(s, a)`, `[K, *batch]` (SSPG's and SAC's actor): `frozen_critic`'s minimum over critics."""
@@ -229,7 +243,7 @@ class MaxEntropyLearner(OffPolicyLearner):
             return
         loss = (self.log_alpha * (entropy.detach() - self.target_entropy).mean(-1)).sum()  # entropy: [K, B]
         self.alpha_optimizer.zero_grad(set_to_none=True)
-        loss.backward()
+        loss.backward(inputs=[self.log_alpha])
         self.alpha_optimizer.step()
 
 

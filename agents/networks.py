@@ -16,6 +16,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from agents.noise import SeedNoise
+
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # The clamp of the authors' code (and pytorch-soft-actor-critic).
 TANH_LOG_STD_MIN = -5.0  # The tanh bound's floor, as pytorch_sac's [-5, 2]: log-std starts near -1.5.
 _HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
@@ -199,6 +201,8 @@ def seeded_normal(shape: Sequence[int], generators: Sequence[torch.Generator] | 
     """Standard normal noise `[K, ...]` like `like`, seed k's from `generators[k]` (torch's global RNG if None)."""
     if generators is None:
         return torch.randn(shape, dtype=like.dtype, device=like.device)
+    if isinstance(generators, SeedNoise):  # The learner's: it may be replaying a compiled update's draws.
+        return generators.normal(shape, like)
     eps = torch.empty(shape, dtype=like.dtype, device=like.device)
     for k, generator in enumerate(generators):
         eps[k].normal_(generator=generator)

@@ -29,6 +29,12 @@ class LeanAdam(torch.optim.Adam):
         if len(self.param_groups) != 1:
             raise ValueError("LeanAdam takes one parameter group.")
         self._params = list(self.param_groups[0]["params"])
+        for p in self._params:  # Adam's state, made now rather than at the first step: a compiled step cannot make it.
+            self.state[p] = {
+                "step": torch.zeros((), dtype=torch.float32, device=p.device),
+                "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
+                "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format),
+            }
 
     def __setstate__(self, state):
         # Optimizer's copy/pickle state holds param_groups, not our list: rebuild it.
@@ -51,8 +57,12 @@ class LeanAdam(torch.optim.Adam):
             return None
         states = [self.state[p] for p in params]
         steps = [s["step"] for s in states]
-        torch._foreach_add_(steps, 1)
         beta1, beta2 = group["betas"]
+        if torch.compiler.is_compiling():
+            # Inside a compiled update the fused kernel cannot be traced: the same arithmetic, written out.
+            _adam_arithmetic(params, states, lr=group["lr"], beta1=beta1, beta2=beta2, eps=group["eps"])
+            return None
+        torch._foreach_add_(steps, 1)
         torch._fused_adam_(
             params,
             [p.grad for p in params],
@@ -69,6 +79,20 @@ class LeanAdam(torch.optim.Adam):
             maximize=False,
         )
         return None
+
+
+def _adam_arithmetic(params, states, *, lr: float, beta1: float, beta2: float, eps: float) -> None:
+    """Adam's step (`torch.optim.Adam`'s, without weight decay or AMSGrad), elementwise, for a compiler to fuse."""
+    for p, s in zip(params, states):
+        step = s["step"]
+        step.add_(1)
+        grad, exp_avg, exp_avg_sq = p.grad, s["exp_avg"], s["exp_avg_sq"]
+        exp_avg.lerp_(grad, 1 - beta1)
+        exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
+        bias_correction1 = 1 - beta1**step
+        bias_correction2_sqrt = (1 - beta2**step).sqrt()
+        denom = exp_avg_sq.sqrt() / bias_correction2_sqrt + eps
+        p.sub_(lr * exp_avg / (bias_correction1 * denom))
 
 
 # torch.optim.Optimizer wraps each subclass's `step` in its hook and profiler machinery

@@ -17,6 +17,7 @@ AGENTS: dict[str, str] = {
     "sac": "agents.sac.config:SACConfig",
     "td3": "agents.td3.config:TD3Config",
 }
+DEFAULT = "sspg"  # The agent a config trains when it names none (a config file's variant, `agent.name`).
 
 
 def _load(reference: str):

@@ -1,20 +1,29 @@
-"""Training throughput (acting plus one update per step) of seed groups and bfloat16, against Stable-Baselines3 SAC.
+"""Training throughput of our agent (seed groups, precisions, eager or compiled) against SB3 and sbx SAC.
 
     python benchmarks/throughput.py [--chunk 100] [--rounds 36] [--tasks gym:Walker2d-v5 dmc:walker-walk]
-        [--groups 1:float32 5:float32 5:bfloat16 1:bfloat16]
+        [--groups 1:float32 1:float32:eager 5:float32] [--sbx-python /path/to/sbx-venv/bin/python]
 
 Same sizes for every contender: batch 256, two hidden layers of 256, one update
 per environment step, the same torch thread count. A group contender `K:precision`
-is one SSPG process training K seeds in lockstep (`num_seeds=K`); its rate is counted
-in seed-steps per second (K x environment steps per second), what a campaign of many
-seeds is paid in. Each contender is built once per task and first fills replay with
-random actions (not timed); then the contenders take turns, `--chunk` timed steps
-each, for `--rounds` rounds (the order rotates). The machine is shared and its speed
-drifts over minutes, so each ratio is the median over rounds of the round's paired
-ratio against ours K=1 float32 (and against SB3 SAC), with a 95% bootstrap interval
-for that median (resampling rounds). The matmul rates of `torch.mm` at 256x256x256
-in float32 and bfloat16 on the same threads are printed first: the machine's limit.
-sbx (SB3 in JAX) is timed too where `sbx` is importable.
+is one SSPG process training K seeds in lockstep (`num_seeds=K`) with the compiled
+update (the default, `agents/compiled.py`); `K:precision:eager` runs the update
+eagerly. Its rate is counted in seed-steps per second (K x environment steps per
+second), what a campaign of many seeds is paid in. Each contender is built once per
+task and first fills replay with random actions and compiles (not timed); then the
+contenders take turns, `--chunk` timed steps each, for `--rounds` rounds (the order
+rotates). The machine is shared and its speed drifts over minutes, so each ratio is
+the median over rounds of the round's paired ratio against ours K=1 float32 (and
+against SB3 SAC), with a 95% bootstrap interval for that median (resampling rounds).
+
+The machine's limit is printed first: `torch.mm` at 256x256x256 in float32 and
+bfloat16 on the same threads, and the FLOPs of one update of each group (counted by
+torch's FLOP counter: the matmuls of forwards and backwards). Each contender's row
+then says what fraction of that matmul rate its updates reach (update FLOPs x updates
+per second / matmul rate): what is left is everything that is not a matmul.
+
+sbx (SB3 in JAX) pins its own jax and gymnasium, so it is timed from a venv of its
+own (`--sbx-python`, `benchmarks/library_sac.py`), on Gymnasium tasks only:
+`python3 -m venv /tmp/sbx && /tmp/sbx/bin/pip install sbx-rl==0.28.0 "gymnasium[mujoco]"`.
 """
 
 from __future__ import annotations
@@ -22,6 +31,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
 import time
 
@@ -32,18 +42,34 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import agents  # noqa: E402
 import environments  # noqa: E402
 from agents import precision as precisions  # noqa: E402
+from agents.compiled import clone_state  # noqa: E402
 
 
-def _ours(name: str, agent_config: dict, warmup: int, device: str, num_seeds: int = 1, precision: str = "float32"):
-    """Returns `run(steps)` for our agent training `num_seeds` seeds, after `warmup` untimed steps."""
+def _ours(name: str, agent_config: dict, warmup: int, device: str, num_seeds=1, precision="float32", compile=True):
+    """Returns `(run(steps), learner)` for our agent training `num_seeds` seeds, after `warmup` untimed steps.
+
+    The warm-up ends with a few updates, so a compiled update is compiled before timing starts.
+    """
     envs = [environments.make(name, seed=seed) for seed in range(num_seeds)]
     seeds = tuple(range(num_seeds))
     agent = agents.make_agent(
-        agent_config, envs[0], seeds=seeds, start_steps=warmup, device=device, precision=precision
+        agent_config, envs[0], seeds=seeds, start_steps=warmup, device=device, precision=precision, compile=compile
     )
     loop = agents.EnvironmentLoop(envs, agent)
-    loop.run(num_steps=warmup)
-    return lambda steps: loop.run(num_steps=steps)
+    loop.run(num_steps=warmup + 5)
+    return (lambda steps: loop.run(num_steps=steps)), agent.learner
+
+
+def update_flops(learner) -> int:
+    """The FLOPs of one eager update of `learner` (matmuls, forward and backward), on one replay batch."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    snapshot = clone_state(learner.state_dict())
+    counter = FlopCounterMode(display=False)
+    with counter:
+        learner.update(learner.replay.sample(learner.batch_size))
+    learner.load_state_dict(snapshot)
+    return counter.get_total_flops()
 
 
 def matmul_rates(threads: int, size: int = 256, seconds: float = 1.0) -> dict[str, float]:
@@ -87,42 +113,32 @@ class _GymView:
         return View()
 
 
-def _sac_library(sac_class, name: str, warmup: int, total: int, **kwargs):
-    """Returns `run(steps)` for a Stable-Baselines3-style SAC class at our sizes, after `warmup` untimed steps."""
-    import gymnasium
-
-    env = gymnasium.make(name[4:]) if name.startswith("gym:") else _GymView.make(name)
-    model = sac_class(
-        "MlpPolicy",
-        env,
-        learning_starts=warmup,
-        batch_size=256,
-        buffer_size=warmup + total + 10,
-        train_freq=1,
-        gradient_steps=1,
-        policy_kwargs={"net_arch": [256, 256]},
-        seed=0,
-        verbose=0,
-        **kwargs,
-    )
-    model.learn(total_timesteps=warmup)
-    return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
-
-
 def _sb3(name: str, warmup: int, total: int, device: str):
-    """Stable-Baselines3 SAC (PyTorch)."""
+    """Stable-Baselines3 SAC (PyTorch), in this process."""
+    import gymnasium
     from stable_baselines3 import SAC
 
-    return _sac_library(SAC, name, warmup, total, device=device)
+    from benchmarks import library_sac
+
+    env = gymnasium.make(name[4:]) if name.startswith("gym:") else _GymView.make(name)
+    return library_sac.make(SAC, env, warmup, total, device=device)
 
 
-def _sbx(name: str, warmup: int, total: int):
-    """sbx SAC (Stable-Baselines3 in JAX), or None where sbx is not installed."""
-    try:
-        from sbx import SAC
-    except ImportError:
-        return None
-    return _sac_library(SAC, name, warmup, total)
+def _sbx(python: str, name: str, warmup: int, total: int):
+    """sbx SAC (SB3 in JAX) in a process of `python`'s venv; returns `run(steps) -> seconds` it measured."""
+    worker = os.path.join(os.path.dirname(os.path.abspath(__file__)), "library_sac.py")
+    proc = subprocess.Popen(
+        [python, worker, name, str(warmup), str(total)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    if proc.stdout.readline().strip() != "ready":
+        raise SystemExit(f"sbx worker ({python}) did not start: run it by hand to see why.")
+
+    def run(steps: int) -> float:
+        proc.stdin.write(f"{steps}\n")
+        proc.stdin.flush()
+        return float(proc.stdout.readline())
+
+    return run
 
 
 def _median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float, float]:
@@ -134,6 +150,7 @@ def _median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[floa
 
 
 REFERENCE = "K1-float32"
+BASES = (REFERENCE, "sb3-sac", "sbx-sac")  # The columns of ratios, where each was timed.
 
 
 def main() -> None:
@@ -145,62 +162,71 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=torch.get_num_threads())
     parser.add_argument("--device", default="cpu")
     parser.add_argument(
-        "--groups", nargs="+", default=["1:float32", "5:float32", "5:bfloat16", "1:bfloat16"], help="K:precision"
+        "--groups", nargs="+", default=["1:float32", "1:float32:eager", "5:float32"], help="K:precision[:eager]"
     )
     parser.add_argument("--no-sb3", action="store_true", help="leave Stable-Baselines3 SAC out")
+    parser.add_argument("--sbx-python", help="the python of a venv with sbx-rl: times sbx SAC on gym: tasks")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     total = args.chunk * args.rounds
     print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
     print(f"{args.rounds} rounds of {args.chunk} timed steps per contender")
-    if args.device == "cpu":
-        rates = matmul_rates(args.threads)
+    rates = matmul_rates(args.threads) if args.device == "cpu" else {}
+    if rates:
         print("torch.mm 256x256x256: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items()))
     print(
-        f"{'task':<20}{'contender':<14}{'seed-steps/s':>13}{'x K1-fp32':>11}   95% interval   "
-        f"{'x SB3 SAC':>9}   95% interval"
+        f"{'task':<20}{'contender':<20}{'seed-steps/s':>13}"
+        + "".join(f"{'x ' + b:>12}   95% interval" for b in BASES)
+        + f"{'GFLOP/update':>14}{'of mm rate':>12}"
     )
     for name in args.tasks:
         torch.manual_seed(0)
-        contenders, seeds_of, untimed = {}, {}, []
+        contenders, seeds_of, flops, untimed = {}, {}, {}, []
         for group in args.groups:
-            k, precision = group.split(":")
-            key = f"K{k}-{precision}"
+            k, precision, *variant = group.split(":")
+            key = f"K{k}-{precision}" + "".join(f"-{v}" for v in variant)
             if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device(args.device)):
                 untimed.append(key)  # It would be refused (agents/precision.py): a float32 run under its label.
                 continue
-            contenders[key] = _ours(name, {"name": "sspg"}, args.warmup, args.device, int(k), precision)
-            seeds_of[key] = int(k)
+            compile = "eager" not in variant
+            run, learner = _ours(name, {"name": "sspg"}, args.warmup, args.device, int(k), precision, compile)
+            contenders[key], seeds_of[key] = run, int(k)
+            flops[key] = (update_flops(learner), precision)
         if REFERENCE not in contenders:
             raise SystemExit(f"--groups must include the reference 1:float32, got {args.groups}.")
         if not args.no_sb3:
             contenders["sb3-sac"] = _sb3(name, args.warmup, total, args.device)
-        sbx = _sbx(name, args.warmup, total)
-        if sbx is not None:
-            contenders["sbx-sac"] = sbx
+        if args.sbx_python and name.startswith("gym:"):
+            contenders["sbx-sac"] = _sbx(args.sbx_python, name, args.warmup, total)
         keys = list(contenders)
         seconds: dict[str, list[float]] = {k: [] for k in keys}
         for r in range(args.rounds):
             for key in keys[r % len(keys) :] + keys[: r % len(keys)]:
                 start = time.perf_counter()
-                contenders[key](args.chunk)
-                seconds[key].append(time.perf_counter() - start)
+                measured = contenders[key](args.chunk)
+                # The sbx worker measures its own chunk (no pipe in it); ours are timed here.
+                seconds[key].append(measured if isinstance(measured, float) else time.perf_counter() - start)
         for key in keys:
             k = seeds_of.get(key, 1)
             rate = k * total / sum(seconds[key])
             cells = []
-            for base in (REFERENCE, "sb3-sac"):
+            for base in BASES:
                 if base not in seconds:
-                    cells.append(f"{'-':>10}   {'':<13}")
+                    cells.append(f"{'-':>11}   {'':<13}")
                     continue
                 ratios = [k * b / t for t, b in zip(seconds[key], seconds[base])]
                 low, high = _median_interval(ratios)
-                cells.append(f"{statistics.median(ratios):>9.2f}x   {low:.2f}-{high:.2f}   ")
-            print(f"{name:<20}{key:<14}{rate:>13.1f}{cells[0]}{cells[1]}")
+                cells.append(f"{statistics.median(ratios):>10.2f}x   {low:.2f}-{high:.2f}   ")
+            bound = ""
+            if key in flops and rates:
+                f, precision = flops[key]
+                bound = f"{f / 1e9:>13.3f}{f * rate / k / (rates[precision] * 1e9):>11.0%}"
+            print(f"{name:<20}{key:<20}{rate:>13.1f}{''.join(cells)}{bound}")
         for key in untimed:
-            print(f"{name:<20}{key:<14}no bfloat16 matmuls on this {args.device}: not timed")
-        if sbx is None:
-            print(f"{name:<20}sbx-sac       not installed (pip install sbx-rl): not timed")
+            print(f"{name:<20}{key:<20}no bfloat16 matmuls on this {args.device}: not timed")
+        if "sbx-sac" not in contenders:
+            why = "Gymnasium tasks only" if args.sbx_python else "no --sbx-python"
+            print(f"{name:<20}{'sbx-sac':<20}not timed ({why})")
 
 
 if __name__ == "__main__":

@@ -3,8 +3,10 @@
     python benchmarks/update_speed.py [--groups 1:float32 5:bfloat16] [--agent sspg]
         [--env gym:Walker2d-v5] [--threads 1] [--updates 50] [--rounds 12] [--profile]
 
-A contender is `K:precision`, optionally with variants: `:compiled` (the networks'
-forwards under `torch.compile`), `:dotproduct` (the critics' one-unit output layer as
+A contender is `K:precision`, optionally with variants: `:graph` (the whole update as
+one compiled graph, `agents/compiled.py`: what runs train with unless `compile=False`),
+`:cpp` (that graph with inductor's C++ wrapper, `cpp_wrapper`), `:compiled` (only the
+networks' forwards under `torch.compile`, an earlier lever), `:dotproduct` (the critics' one-unit output layer as
 the dot product it was before, which under bfloat16 autocast runs in float32).
 
 Each contender `K:precision` is one learner of K seeds (the agent's defaults, batch 256,
@@ -35,11 +37,15 @@ import environments  # noqa: E402
 from agents import precision as precisions  # noqa: E402
 
 
-def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int):
+def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int, compile: bool = False):
     """A learner of `num_seeds` seeds with `warmup` random transitions per replay lane."""
     envs = [environments.make(env_name, seed=s) for s in range(num_seeds)]
     built = agents.make_agent(
-        {"name": agent, "replay_size": max(warmup, 1000)}, envs[0], seeds=tuple(range(num_seeds)), precision=precision
+        {"name": agent, "replay_size": max(warmup, 1000)},
+        envs[0],
+        seeds=tuple(range(num_seeds)),
+        precision=precision,
+        compile=compile,
     )
     agents.EnvironmentLoop(envs, built, should_update=False).run(num_steps=warmup)
     return built.learner
@@ -69,7 +75,10 @@ def median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--groups", nargs="+", default=["1:float32", "5:bfloat16"], help="K:precision[:dotproduct][:compiled]"
+        "--groups",
+        nargs="+",
+        default=["1:float32", "1:float32:graph"],
+        help="K:precision[:graph|:cpp|:compiled][:dotproduct]",
     )
     parser.add_argument("--agent", default="sspg")
     parser.add_argument("--env", default="gym:Walker2d-v5")
@@ -87,7 +96,11 @@ def main() -> None:
         if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device("cpu")):
             print(f"{group}: no bfloat16 matmuls on this cpu: not timed")  # It would be refused (agents/precision.py).
             continue
-        learner = build(args.agent, args.env, int(k), precision, args.warmup)
+        learner = build(
+            args.agent, args.env, int(k), precision, args.warmup, compile=bool({"graph", "cpp"} & set(variant))
+        )
+        if "cpp" in variant:
+            learner.compiled.options = {"cpp_wrapper": True}
         if "dotproduct" in variant:  # The critics' output layer before bfloat16 used a bmm for it.
             for critic in (learner.critic, learner.target_critic):
                 dot_product_output(critic.net)

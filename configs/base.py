@@ -63,7 +63,7 @@ def presets() -> dict[str, dict]:
     return {**PRESETS, **registry.presets()}
 
 
-def agent_config(name: str = "sspg") -> config_dict.ConfigDict:
+def agent_config(name: str = registry.DEFAULT) -> config_dict.ConfigDict:
     """The agent sub-config: `name`, and every registered agent's fields as typed placeholders."""
     registry.config_class(name)  # A bad name fails here, with the list of agents.
     values = {"name": name}
@@ -72,16 +72,17 @@ def agent_config(name: str = "sspg") -> config_dict.ConfigDict:
     return config_dict.ConfigDict(values)
 
 
-def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000) -> config_dict.ConfigDict:
+def make(env: str, name: str, variant: str = registry.DEFAULT, num_steps: int = 1_000_000) -> config_dict.ConfigDict:
     """A locked config for training on `env`.
 
     Args:
       env: a task name, e.g. `dmc:walker-walk` (see `python -m environments --list`).
       name: the config's name, used in the default workdir.
-      variant: an agent name (`sspg`, `sac`) or a preset (`official`, `paper`); empty is `sspg`.
+      variant: an agent name (`sspg`, `sac`) or a preset (`official`, `paper`); empty is the
+        default agent (`agents.registry.DEFAULT`).
       num_steps: environment steps to train for.
     """
-    variant = variant or "sspg"
+    variant = variant or registry.DEFAULT
     known = presets()
     if variant not in known and variant not in registry.AGENTS:
         raise ValueError(
@@ -90,7 +91,7 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
         )
     preset = known.get(variant)
     config = config_dict.ConfigDict()
-    config.name = name if variant in ("sspg", "") else f"{name}-{variant}"
+    config.name = name if variant == registry.DEFAULT else f"{name}-{variant}"
     config.env = env
     config.seed = 0
     # Seeds as a batch axis: one process trains num_seeds independent seeds, seed .. seed+K-1
@@ -113,6 +114,9 @@ def make(env: str, name: str, variant: str = "sspg", num_steps: int = 1_000_000)
     config.video_size = (240, 320)  # (height, width) of training videos.
     config.device = "cpu"
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
+    # The update as one compiled graph (agents/compiled.py): about 1.4-1.9x the eager update's speed on a
+    # CPU, after a compile of 10-40 s at the first update; False runs it eagerly (the same math).
+    config.compile = True
     config.progress = True  # A progress bar when stderr is a terminal.
     # Where each seed's rows go: names of launch/loggers/run_loggers.py:LOGGERS ("csv" always among them).
     config.loggers = ("csv", "tensorboard")

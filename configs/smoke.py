@@ -15,6 +15,7 @@ def get_config(variant: str = "sspg"):
     config.eval_episodes = 2
     config.checkpoint_every = 200
     config.threads = 1
+    config.compile = False  # Seconds-long runs: a compile would take longer than the run.
     config.agent.hidden = (32, 32)
     config.agent.batch_size = 32
     config.agent.min_replay = 32

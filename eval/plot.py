@@ -64,7 +64,7 @@ def agent_label(config: dict) -> str:
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
-    """`(env, agent) -> [{"seed", "steps", "returns"}]` from each run's files.
+    """`(env, agent) -> [{"seed", "steps", "returns", "precision"}]` from each run's files.
 
     A run without evaluations yet is a seed with no rows (`has_rows` leaves it out), so tables count it
     as in progress. Cut rows are dropped with a warning naming the file; a NaN or infinite return is
@@ -87,7 +87,12 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
                 "number; no statistic over it would mean anything: rerun that run, or remove it from the folder."
             )
         groups[(config["env"], agent_label(config))].append(
-            {"seed": config["seed"], "steps": steps, "returns": returns}
+            {
+                "seed": config["seed"],
+                "steps": steps,
+                "returns": returns,
+                "precision": config.get("precision", "float32"),
+            }
         )
     return dict(groups)
 

@@ -182,23 +182,38 @@ def results(groups, budgets: list[int] | None, baseline: str | None) -> list[Tas
     return out
 
 
+def precision_of(groups, env: str, agent: str) -> str:
+    """The precision an agent's runs on `env` trained in (`config.json`), e.g. "float32", or several joined by "+"."""
+    return "+".join(sorted({s.get("precision", "float32") for s in groups.get((env, agent), [])})) or "-"
+
+
+def mixed_precisions(groups) -> bool:
+    """Whether the runs of `groups` trained in more than one precision (a table then says which each row ran in)."""
+    return len({s.get("precision", "float32") for seeds in groups.values() for s in seeds}) > 1
+
+
 def tables(groups, budgets, reference: Reference | None = None, baseline: str | None = None) -> str:
     reference = reference or Reference({}, ())
     lines = []
     tasks = results(groups, budgets, baseline)
+    mixed = mixed_precisions(groups)
     for task in tasks:
         if not task.scores:
             continue
         points, intervals = _estimates({a: v[:, None] for a, v in task.scores.items()})
         with_baseline = baseline is not None and baseline in task.scores
-        header = "| agent | seeds | mean [95% CI] | IQM [95% CI] |" + (
-            f" mean - {baseline} [95% CI] |" if with_baseline else ""
+        header = (
+            "| agent | seeds |"
+            + (" precision |" if mixed else "")
+            + " mean [95% CI] | IQM [95% CI] |"
+            + (f" mean - {baseline} [95% CI] |" if with_baseline else "")
         )
         lines += [f"### {task.env} at {task.step} steps\n", header, "|---" * header.count(" |") + "|"]
         for agent, values in task.scores.items():
             (mean, iqm), (low, high) = points[agent], intervals[agent]
             seeds = str(len(values)) + (f" of {task.runs[agent]}" if len(values) < task.runs[agent] else "")
-            row = [agent, seeds, _cell(mean, (low[0], high[0])), _cell(iqm, (low[1], high[1]))]
+            row = [agent, seeds, *([precision_of(groups, task.env, agent)] if mixed else [])]
+            row += [_cell(mean, (low[0], high[0])), _cell(iqm, (low[1], high[1]))]
             if with_baseline:
                 d = task.differences.get(agent)
                 if d:
@@ -211,7 +226,8 @@ def tables(groups, budgets, reference: Reference | None = None, baseline: str | 
                 mean, spread = p.scores[task.env]
                 shown = _num(mean) + (f" ± {_num(spread)} ({p.spread})" if spread is not None else "")
                 lines.append(
-                    f"| {p.agent}, published ({p.source}) | - | {shown} | - |" + (" - |" if with_baseline else "")
+                    f"| {p.agent}, published ({p.source}) | - |{' - |' if mixed else ''} {shown} | - |"
+                    + (" - |" if with_baseline else "")
                 )
         short = [a for a, v in task.scores.items() if len(v) < task.runs[a]]
         missing = [a for a in task.runs if a not in task.scores]
@@ -286,7 +302,9 @@ def reading(groups, budgets, baseline: str, reference: Reference | None = None) 
         for task in tasks:
             if task_agent in task.differences:
                 d, low, high = task.differences[task_agent]
-                by[verdict(low, high)].append(f"{task.env.split(':')[-1]} ({d:+.0f})")
+                ours, theirs = precision_of(groups, task.env, task_agent), precision_of(groups, task.env, baseline)
+                across = f", {ours} against {theirs}" if ours != theirs else ""  # Precision confounds it.
+                by[verdict(low, high)].append(f"{task.env.split(':')[-1]} ({d:+.0f}{across})")
                 steps.add(task.step)
         if not any(by.values()):
             continue

@@ -84,6 +84,14 @@ def _sweep(cells, directory: str) -> int:
 
     todo = [c for c in cells if grid.finished(c) is None]
     print(f"{len(cells)} cells in {directory}: {len(cells) - len(todo)} finished, {len(todo)} to run.", flush=True)
+    for cell in list(todo):  # A partial cell in a precision this machine lacks waits for a machine that has it.
+        if not grid.precision_had_here(cell):
+            print(
+                f"skipped {cell.name}: it began in {cell.config['precision']}, which this machine has no matmuls "
+                "for; it resumes on one that has them (or delete its folder to rerun it in the sweep's precision).",
+                flush=True,
+            )
+            todo.remove(cell)
     if not todo:
         return 0
     for cell in todo:

@@ -10,9 +10,15 @@ fixed at 0.2, the paper's and the authors' setting, which the first round's `ssp
 environment; each arm's defaults as shipped, no per-task tuning. Each cell is one task x arm with
 its 5 seeds trained together, one torch thread per cell and one cell per core: that layout trained
 1.37-2.0x the seed-steps per second of one cell on both cores (`benchmarks/results/cell_layout.txt`),
-about an hour per cell, two at a time. The cells pin bfloat16, so the sweep runs where the CPU has
-bfloat16 matmuls (AMX or AVX-512 BF16; the committed cells ran on a Xeon with AMX) and is refused at
-the door elsewhere, rather than add float32 cells to a bfloat16 table.
+two at a time.
+
+Precision. The first 21 cells ran in bfloat16 on a Xeon with AMX; the cells still to run pin
+float32, the one precision every CPU and GPU has, so the table can grow on whatever machine a
+session gets. A cell keeps the precision it began in (`launch.sweeping.grid.saved_precision`):
+the finished bfloat16 cells are reused as they ran, and tables say which precision each row ran
+in. `sac-float32` is the precision control: `sac` again in float32 on cartpole-swingup, whose
+difference from the bfloat16 `sac` cell measures what the precision alone does to a result
+(`--sweep.envs="('dmc:cartpole-swingup',)" --sweep.agents="('sac-float32',)"`).
 """
 
 from ml_collections import config_dict
@@ -35,16 +41,16 @@ def get_config():
     sweep.arms = {
         "sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA},
         "sac-fixed": {"config": "sac", "overrides": FIXED_ALPHA},
+        "sac-float32": {"config": "sac", "overrides": {"precision": "float32"}},  # The precision control.
     }
     sweep.seeds = (0, 1, 2, 3, 4)
-    # The 5 seeds of a cell train as one process in bfloat16: a group reproduces its single runs, and
-    # bfloat16 met the learning bars as float32 did (RESULTS.md, "The same bars with bfloat16").
+    # The 5 seeds of a cell train as one process: a group reproduces its single runs (tests/test_seed_axis.py).
     sweep.seeds_per_cell = 5
     sweep.overrides = {
         "num_steps": 100_000,
         "eval_every": 10_000,
         "eval_episodes": 10,
         "checkpoint_every": 10_000,
-        "precision": "bfloat16",
+        "precision": "float32",  # For the cells still to run; a cell keeps the precision it began in.
     }
     return sweep

@@ -83,6 +83,8 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
                 with open(os.path.join(cell, "config.json")) as f:
                     config = json.load(f)
                 assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)
+                # Its name says its task and arm (a W&B or TensorBoard label), not the base config's task.
+                assert config["name"] == f"{env.partition(':')[2]}-{agent}", config["name"]
                 assert int(_rows(os.path.join(cell, "metrics", "eval.csv"))[-1]["step"]) == 300
                 assert f"done {env} {agent} seed {seed}: eval return" in out
     assert "[8/8, elapsed" in out
@@ -376,6 +378,7 @@ def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun
     pinned = json.load(open(os.path.join(cells, "sspg-fixed", "seed0", "config.json")))
     assert (learned["agent"]["tune_alpha"], learned["agent"]["alpha"], learned["variant"]) == (True, 1.0, "")
     assert (pinned["agent"]["tune_alpha"], pinned["agent"]["alpha"], pinned["variant"]) == (False, 0.2, "sspg-fixed")
+    assert (learned["name"], pinned["name"]) == ("cartpole-swingup-sspg", "cartpole-swingup-sspg-fixed")
 
     def alphas(arm):
         rows = _rows(os.path.join(cells, arm, "seed0", "metrics", "train.csv"))

@@ -69,8 +69,9 @@ def test_the_actor_and_every_target_move_only_every_policy_delay_updates():
     learner = _learner(policy_delay=3)
     for update in range(6):
         nets = {n: _copy(getattr(learner, n)) for n in ("critic", "policy", "target_critic", "target_policy")}
+        learner.schedule()  # As `step` does, around each update.
         learner.update(_batch(update))
-        learner.num_updates += 1  # As `step` counts them.
+        learner.num_updates += 1
         assert _moved(nets["critic"], learner.critic)  # The critics learn at every update.
         delayed = update % 3 == 0
         for name in ("policy", "target_critic", "target_policy"):

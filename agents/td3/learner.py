@@ -22,11 +22,17 @@ class TD3Learner(OffPolicyLearner):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.target_policy = self.add_target("target_policy", self.policy)  # Moves with the target critics.
-        self._actor_loss = torch.zeros(self.num_seeds, device=self.device)  # The last delayed update's.
+        # The last delayed update's actor loss, logged at the updates between: saved, so a resumed run logs it too.
+        self.last_actor_loss = torch.zeros(self.num_seeds, device=self.device)
+        self.register("last_actor_loss", self.last_actor_loss)
+        self.actor_turn = True  # Whether this update is one of the delayed actor's (set by `schedule`).
 
     @classmethod
     def make_policy(cls, obs_dim, action_dim, config: TD3Config, num_seeds=1, generators=None):
         return DeterministicPolicy(obs_dim, action_dim, config.hidden, config.exploration_noise, num_seeds, generators)
+
+    def schedule(self) -> None:
+        self.actor_turn = self.num_updates % self.config.policy_delay == 0
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         cfg = self.config
@@ -46,12 +52,17 @@ class TD3Learner(OffPolicyLearner):
         self.critic_step(critic_loss)
 
         # Every policy_delay updates: the actor ascends Q_1(s, pi(s)), then every target moves.
-        if self.num_updates % cfg.policy_delay == 0:
+        if self.actor_turn:
             with self.autocast():
                 action = self.policy(batch.obs)
             q1 = self.frozen_critic(batch.obs, action)[:, 0]
             actor_loss = losses.actor_loss(q1)
             self.actor_step(actor_loss)
             self.update_targets()
-            self._actor_loss = actor_loss.detach()
-        return {"critic_loss": critic_loss.detach(), "actor_loss": self._actor_loss, "q": per_seed_mean(q)}
+            self.last_actor_loss.copy_(actor_loss.detach())
+        return {"critic_loss": critic_loss.detach(), "actor_loss": self.last_actor_loss.clone(), "q": per_seed_mean(q)}
+
+    def load_state_dict(self, state):
+        # A checkpoint from before the last actor loss was saved: it logs 0 until the next actor update.
+        state = {"last_actor_loss": torch.zeros(self.num_seeds), **state}
+        super().load_state_dict(state)

@@ -134,6 +134,7 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
                     config = _cell_config(module, str(agent), arms, overrides, env, group, workdir)
                     if check and group == groups[0]:  # Seeds change no field's validity: check one.
                         _check(config, os.path.join(scratch, "run"), f"{env} {agent}")
+                    config["precision"] = saved_precision(workdir) or config["precision"]
                     cells.append(Cell(env, str(agent), group, workdir, config))
     return cells
 
@@ -186,8 +187,14 @@ def _cell_config(
         _apply(config, named.overrides, f"sweep arm {arm!r}: override")
         config.variant = arm  # The arm's name is its label in tables and plots.
     config.env, config.seed, config.workdir, config.progress = env, seeds[0], workdir, False
+    config.name = cell_name(env, arm)  # The base config's name names its own task, not the cell's.
     config.seeds = seeds if len(seeds) > 1 else None
     return config.to_dict()
+
+
+def cell_name(env: str, arm: str) -> str:
+    """A cell's `name`, its task and arm: `cheetah-run-sac-fixed` for `dmc:cheetah-run` and `sac-fixed`."""
+    return f"{env.partition(':')[2] or env}-{arm}"
 
 
 def _apply(config, overrides: dict[str, Any], what: str) -> None:
@@ -243,10 +250,42 @@ def _check_envs(envs) -> None:
             raise SweepError(f"sweep env {env!r}: {error}") from None
 
 
+def saved_precision(workdir: str) -> str | None:
+    """The precision of the run a cell's folder already holds (finished or not), or None.
+
+    A cell keeps it whatever the sweep now asks: a rerun never mixes precisions inside a cell,
+    and a finished cell is reused as it ran (tables say which precision each row ran in).
+    """
+    from agents.precision import PRECISIONS
+
+    try:
+        with open(os.path.join(workdir, CONFIG_JSON)) as f:
+            saved = json.load(f).get("precision")
+    except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+        return None
+    return saved if saved in PRECISIONS else None
+
+
+def precision_had_here(cell: Cell) -> bool:
+    """Whether this machine has the cell's precision (bfloat16 needs bfloat16 matmuls)."""
+    if cell.config.get("precision") != "bfloat16":
+        return True
+    import torch
+
+    from agents import precision
+
+    return precision.bfloat16_supported(torch.device(cell.config["device"]))
+
+
 def identity(sweep) -> dict[str, Any]:
-    """What makes a sweep the same sweep: its base, overrides and grouping (not its grid)."""
+    """What makes a sweep the same sweep: its base, overrides but precision, and grouping (not its grid).
+
+    Precision is each cell's own (`saved_precision`): a sweep may move its cells still to run
+    to another precision and keep the finished ones.
+    """
     values = sweep.to_dict() if hasattr(sweep, "to_dict") else dict(sweep)
-    mine = {"base": values["base"], "overrides": values.get("overrides") or {}}
+    overrides = {k: v for k, v in (values.get("overrides") or {}).items() if k != "precision"}
+    mine = {"base": values["base"], "overrides": overrides}
     if values.get("seeds_per_cell", 1) != 1:  # Another grouping lays its cells out elsewhere.
         mine["seeds_per_cell"] = values["seeds_per_cell"]
     return json.loads(json.dumps(mine))
@@ -265,6 +304,8 @@ def claim(directory: str, sweep) -> None:
                 f"{path} is unreadable ({type(error).__name__}); it records which sweep {directory} holds: "
                 f"restore it, or rewrite it as {json.dumps(mine, sort_keys=True)} if the cells are this sweep's."
             ) from None
+        if isinstance(theirs, dict) and isinstance(theirs.get("overrides"), dict):
+            theirs = {**theirs, "overrides": {k: v for k, v in theirs["overrides"].items() if k != "precision"}}
         if theirs != mine:
             raise SweepError(
                 f"{directory} holds another sweep's cells (its {SWEEP_FILE}: {theirs}); "

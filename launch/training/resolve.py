@@ -22,6 +22,7 @@ RESUMABLE_CHANGES = (
     "num_steps",
     "progress",
     "threads",
+    "compile",
     "device",
     "keep_checkpoints",
     "video_every",
@@ -87,12 +88,13 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         if not torch.cuda.is_available():
             raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
     cfg["precision"] = _resolve_precision(cfg.get("precision"), device, saved)
+    _check(isinstance(cfg["compile"], bool), "compile", "True or False", cfg["compile"])
     if not cfg["workdir"]:
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
         seeds = cfg["seeds"]
         which = f"seed{seeds[0]}" if len(seeds) == 1 else f"seeds{seeds[0]}-{seeds[-1]}"
         label, agent = cfg["name"], cfg["agent"]["name"]
-        if agent != "sspg" and not cfg.get("variant") and not label.endswith(f"-{agent}"):
+        if agent != registry.DEFAULT and not cfg.get("variant") and not label.endswith(f"-{agent}"):
             label = f"{label}-{agent}"  # `--config.agent.name=sac` on a config of SSPG's: the folder says sac.
         cfg["workdir"] = os.path.join("runs", f"{label}-{cfg['env'].replace(':', '_')}-{which}-{stamp}")
     check_workdir(cfg["workdir"])

@@ -135,6 +135,7 @@ def setup(config) -> Run:
                 start_steps=cfg["start_steps"],
                 device=cfg["device"],
                 precision=cfg["precision"],
+                compile=cfg["compile"],
             )
         except PolicyContractError as error:
             raise ConfigError(f"agent.name={cfg['agent']['name']!r}: {error}") from None

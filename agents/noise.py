@@ -1,0 +1,60 @@
+"""Each seed's random draws from its own generator, and a tape that replays them inside a compiled update.
+
+`SeedNoise` is the list of a group's generators (seed k's at index k, as checkpoints save
+them) with one way to draw: `normal(shape, like)`, seed k's slice from generator k. A
+compiled graph cannot call a `torch.Generator`, so a compiled update is fed its noise: the
+same shapes, drawn from the same generators in the same order before the graph runs
+(`draw`), and served back in order while it runs (`replaying`). The values are the ones
+the eager update would have drawn, so both paths see the same noise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+
+
+class SeedNoise(list):
+    """One `torch.Generator` per seed; standard normal draws `[K, ...]`, seed k's from generator k."""
+
+    def __init__(self, generators: Sequence[torch.Generator] = ()):
+        super().__init__(generators)
+        self._tape: list[torch.Tensor] | None = None  # Draws to serve, in order (a compiled update's).
+        self._shapes: list[tuple[tuple[int, ...], torch.dtype]] | None = None  # What was drawn, when recording.
+
+    def normal(self, shape: Sequence[int], like: torch.Tensor) -> torch.Tensor:
+        """Standard normal noise of `shape` (`[K, ...]`) with `like`'s dtype and device."""
+        if self._tape is not None:
+            return self._tape.pop(0)
+        if self._shapes is not None:
+            self._shapes.append((tuple(shape), like.dtype))
+        return _draw(self, tuple(shape), like.dtype, like.device)
+
+    def record(self) -> None:
+        """Starts noting the shape of every draw (`recorded()` returns them)."""
+        self._shapes = []
+
+    def recorded(self) -> list[tuple[tuple[int, ...], torch.dtype]]:
+        """The draws since `record()`, in order; stops recording."""
+        shapes, self._shapes = self._shapes or [], None
+        return shapes
+
+    def draw(self, shapes: Sequence[tuple[tuple[int, ...], torch.dtype]], device: torch.device) -> list[torch.Tensor]:
+        """The draws of `shapes`, in order, exactly as `normal` would have made them one by one."""
+        return [_draw(self, shape, dtype, device) for shape, dtype in shapes]
+
+    def replaying(self, tape: list[torch.Tensor]) -> None:
+        """Serves `tape`'s draws, in order, to the next calls of `normal` (a compiled update's noise)."""
+        self._tape = list(tape)
+
+    def stop_replaying(self) -> None:
+        """Draws from the generators again."""
+        self._tape = None
+
+
+def _draw(generators: Sequence[torch.Generator], shape, dtype, device) -> torch.Tensor:
+    eps = torch.empty(shape, dtype=dtype, device=device)
+    for k, generator in enumerate(generators):
+        eps[k].normal_(generator=generator)
+    return eps
