@@ -19,7 +19,11 @@ import time
 
 
 def make(sac_class, env, warmup: int, total: int, **kwargs):
-    """`sac_class` (SB3's or sbx's SAC) on `env` at our sizes, trained `warmup` steps; returns `run(steps)`."""
+    """`sac_class` (SB3's or sbx's SAC) on `env` at our sizes, trained `warmup` steps; returns `run(steps)`.
+
+    Replay fills with random actions for `warmup` steps and 5 updates follow, as for our agent, so
+    first-update costs (sbx's JAX compile of its update) fall outside the timing.
+    """
     model = sac_class(
         "MlpPolicy",
         env,
@@ -33,7 +37,7 @@ def make(sac_class, env, warmup: int, total: int, **kwargs):
         verbose=0,
         **kwargs,
     )
-    model.learn(total_timesteps=warmup)
+    model.learn(total_timesteps=warmup + 5)
     return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
 
 

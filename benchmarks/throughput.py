@@ -176,7 +176,7 @@ def main() -> None:
         print("torch.mm 256x256x256: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items()))
     print(
         f"{'task':<20}{'contender':<20}{'seed-steps/s':>13}"
-        + "".join(f"{'x ' + b:>12}   95% interval" for b in BASES)
+        + "".join(f"{'x ' + b:>14}   95% interval" for b in BASES)
         + f"{'GFLOP/update':>14}{'of mm rate':>12}"
     )
     for name in args.tasks:
@@ -212,11 +212,11 @@ def main() -> None:
             cells = []
             for base in BASES:
                 if base not in seconds:
-                    cells.append(f"{'-':>11}   {'':<13}")
+                    cells.append(f"{'-':>13}   {'':<13}")
                     continue
                 ratios = [k * b / t for t, b in zip(seconds[key], seconds[base])]
                 low, high = _median_interval(ratios)
-                cells.append(f"{statistics.median(ratios):>10.2f}x   {low:.2f}-{high:.2f}   ")
+                cells.append(f"{statistics.median(ratios):>12.2f}x   {low:.2f}-{high:.2f}   ")
             bound = ""
             if key in flops and rates:
                 f, precision = flops[key]
