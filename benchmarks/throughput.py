@@ -15,8 +15,9 @@ rotates). The machine is shared and its speed drifts over minutes, so each ratio
 the median over rounds of the round's paired ratio against ours K=1 float32 (and
 against SB3 SAC), with a 95% bootstrap interval for that median (resampling rounds).
 
-The machine's limit is printed first: `torch.mm` at 256x256x256 in float32 and
-bfloat16 on the same threads, and the FLOPs of one update of each group (counted by
+The machine's limit: `torch.mm` at 256x256x256 in float32 and bfloat16 on the same
+threads, printed at the start and sampled again in every round (the median over a
+task's rounds is its rate), and the FLOPs of one update of each group (counted by
 torch's FLOP counter: the matmuls of forwards and backwards). Each contender's row
 then says what fraction of that matmul rate its updates reach (update FLOPs x updates
 per second / matmul rate): what is left is everything that is not a matmul.
@@ -171,8 +172,9 @@ def main() -> None:
     total = args.chunk * args.rounds
     print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
     print(f"{args.rounds} rounds of {args.chunk} timed steps per contender")
-    rates = matmul_rates(args.threads) if args.device == "cpu" else {}
-    if rates:
+    cpu = args.device == "cpu"
+    if cpu:  # At the start; the fractions below use the rate measured in each task's rounds.
+        rates = matmul_rates(args.threads)
         print("torch.mm 256x256x256: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items()))
     print(
         f"{'task':<20}{'contender':<20}{'seed-steps/s':>13}"
@@ -200,7 +202,11 @@ def main() -> None:
             contenders["sbx-sac"] = _sbx(args.sbx_python, name, args.warmup, total)
         keys = list(contenders)
         seconds: dict[str, list[float]] = {k: [] for k in keys}
+        mm: dict[str, list[float]] = {}
         for r in range(args.rounds):
+            if cpu:  # The machine's speed drifts: the matmul rate is sampled in every round as well.
+                for dtype, rate in matmul_rates(args.threads, seconds=0.2).items():
+                    mm.setdefault(dtype, []).append(rate)
             for key in keys[r % len(keys) :] + keys[: r % len(keys)]:
                 start = time.perf_counter()
                 measured = contenders[key](args.chunk)
@@ -218,10 +224,15 @@ def main() -> None:
                 low, high = _median_interval(ratios)
                 cells.append(f"{statistics.median(ratios):>12.2f}x   {low:.2f}-{high:.2f}   ")
             bound = ""
-            if key in flops and rates:
+            if key in flops and mm:
                 f, precision = flops[key]
-                bound = f"{f / 1e9:>13.3f}{f * rate / k / (rates[precision] * 1e9):>11.0%}"
+                bound = f"{f / 1e9:>13.3f}{f * rate / k / (statistics.median(mm[precision]) * 1e9):>11.0%}"
             print(f"{name:<20}{key:<20}{rate:>13.1f}{''.join(cells)}{bound}")
+        if mm:
+            print(
+                f"{name:<20}torch.mm 256x256x256 over the rounds (median): {statistics.median(mm['float32']):.0f} "
+                "GFLOP/s float32; 'of mm rate' is a contender's update FLOPs per second over it"
+            )
         for key in untimed:
             print(f"{name:<20}{key:<20}no bfloat16 matmuls on this {args.device}: not timed")
         if "sbx-sac" not in contenders:

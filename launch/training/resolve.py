@@ -217,6 +217,23 @@ def kept_from_saved(config, cfg: dict[str, Any]) -> list[str]:
     return kept + ([f"precision={cfg['precision']!r}"] if fresh["precision"] != cfg["precision"] else [])
 
 
+# Resumable changes that change the floating-point rounding of the update (not its math).
+INEXACT_CHANGES = ("threads", "compile", "device")
+
+
+_BEFORE_RECORDED = {"compile": False}  # What a run saved before the field existed ran with.
+
+
+def inexact_changes(saved: dict[str, Any], cfg: dict[str, Any]) -> list[str]:
+    """`field=now (was then)` for each change of `INEXACT_CHANGES` from the saved run to `cfg`."""
+    changes = []
+    for key in INEXACT_CHANGES:
+        was = saved.get(key, _BEFORE_RECORDED.get(key))
+        if was is not None and was != cfg.get(key):
+            changes.append(f"{key}={cfg.get(key)!r} (was {was!r})")
+    return changes
+
+
 def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
     """The first field (dotted) where two resolved configs differ beyond `RESUMABLE_CHANGES`, as
     `key: <saved> there, <cfg> now`; None when they are the same run."""

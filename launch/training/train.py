@@ -111,6 +111,13 @@ def setup(config) -> Run:
             kept = resolve.kept_from_saved(config, cfg)
             if kept:
                 print(f"Resuming with the run's own {', '.join(kept)} (today's defaults differ).", flush=True)
+            changed = resolve.inexact_changes(previous, cfg)
+            if latest is not None and changed:
+                print(
+                    f"Resuming with {', '.join(changed)}: the run goes on, but not bit for bit as it would have "
+                    "(floating-point sums round differently).",
+                    flush=True,
+                )
         if cfg["video_every"]:
             try:  # Before any environment imports MuJoCo's GL, and before any training.
                 rendering.probe_backend()
