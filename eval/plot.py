@@ -72,10 +72,18 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
     """
     warn = lambda line: print(line, file=sys.stderr)
     groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    seen: dict[tuple[str, str, int], str] = {}
     for run in runs:
         config = read_config_json(run)
         if config is None:
             raise RunError(f"{run}/config.json is unreadable: rerun the run, or remove it from the folder.")
+        key = (config["env"], agent_label(config), config["seed"])
+        if key in seen:  # A folder given twice, or a copy of a run: its seed would count twice.
+            raise RunError(
+                f"{key[0]} {key[1]} seed {key[2]} is there twice, {seen[key]} and {run}: "
+                "give each run once (a folder once, no copies of a sweep's folder)."
+            )
+        seen[key] = run
         path = os.path.join(run, "metrics", "eval.csv")
         rows = read_rows(path, warn)[1] if os.path.exists(path) else []
         steps = np.array([int(float(r["step"])) for r in rows], dtype=int)

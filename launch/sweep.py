@@ -61,6 +61,7 @@ def main(argv) -> int:
     from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
     try:
+        grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
         cells = grid.expand(_SWEEP.value, directory)
         grid.claim(directory, _SWEEP.value)
         # One driver per --dir: a second one would start every cell again beside the first's.

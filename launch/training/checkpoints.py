@@ -20,6 +20,7 @@ import os
 import pickle
 import re
 import stat
+import zlib
 from typing import Any
 
 import torch
@@ -29,6 +30,7 @@ LATEST = "latest"
 # The layout of what a checkpoint holds. 2: networks with a leading seed axis, and the loop's and
 # evaluation environments' states one per seed (the seed-axis change); 1: everything before it.
 FORMAT = 2
+CHECKSUMS = "checksums"  # Per-entry CRC-32s, written with the state and checked on every load.
 
 
 class CheckpointError(ValueError):
@@ -58,8 +60,10 @@ def save(directory: str, step: int, state: dict[str, Any], keep: int = 2) -> str
     tmp = path + ".tmp"
     try:
         os.makedirs(directory, exist_ok=True)
+        state = {**state, "format": FORMAT}
+        state[CHECKSUMS] = checksums(state)
         with open(tmp, "wb") as f:
-            torch.save({**state, "format": FORMAT}, f)
+            torch.save(state, f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -203,6 +207,12 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
         ) from None
     except Exception as error:  # noqa: BLE001 - every other failure here means one thing: unusable file.
         raise CheckpointError(f"Checkpoint {path} is corrupt or truncated ({_reason(error)}).{_offer(path)}") from None
+    damaged = _first_damaged(state)
+    if damaged is not None:
+        raise CheckpointError(
+            f"Checkpoint {path} is damaged: {damaged} does not match the checksum written with it (a flipped "
+            f"bit on disk or in a copy).{_offer(path)}"
+        )
     # Format 2 written before the field existed is told apart by its evaluation environments' states, one per seed.
     version = state.get("format", 2 if isinstance(state.get("eval_env_rng"), list) else 1)
     if version != FORMAT:
@@ -215,6 +225,47 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
         seed_index = 0
     state["seed_index"] = seed_index
     return state
+
+
+def _leaves(tree: Any, prefix: str = ""):
+    """`(dotted path, leaf)` of every tensor and plain value in a checkpoint's state, in a fixed order."""
+    if isinstance(tree, dict):
+        for key in sorted(tree, key=str):
+            if not (prefix == "" and key in (CHECKSUMS, "path", "seed_index")):  # Not part of what was written.
+                yield from _leaves(tree[key], f"{prefix}{key}.")
+    elif isinstance(tree, list | tuple):
+        for i, value in enumerate(tree):
+            yield from _leaves(value, f"{prefix}{i}.")
+    else:
+        yield prefix[:-1], tree
+
+
+def _crc(value: Any) -> int:
+    if isinstance(value, torch.Tensor):
+        data = value.detach().cpu().contiguous().reshape(-1).view(torch.uint8).numpy()
+        return zlib.crc32(data, zlib.crc32(f"{value.dtype}{tuple(value.shape)}".encode()))
+    return zlib.crc32(repr(value).encode())
+
+
+def checksums(state: dict[str, Any]) -> dict[str, int]:
+    """A CRC-32 of every tensor's bytes (and of every plain value) of `state`, by dotted path.
+
+    torch does not check the CRCs of its own zip entries, and a flipped bit in a weight is
+    usually still a finite number that no guard would notice: `load` checks these instead.
+    """
+    return {where: _crc(value) for where, value in _leaves(state)}
+
+
+def _first_damaged(state: dict[str, Any]) -> str | None:
+    """The first entry of a loaded `state` whose checksum differs (None: all match, or none was written)."""
+    written = state.get(CHECKSUMS)
+    if not isinstance(written, dict):
+        return None  # Written before checksums were.
+    found = checksums(state)
+    for where in sorted(set(written) | set(found)):
+        if written.get(where) != found.get(where):
+            return where if where in found else f"{where} (missing)"
+    return None
 
 
 def _offer(path: str) -> str:

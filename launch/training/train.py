@@ -132,6 +132,13 @@ def setup(config) -> Run:
         except ValueError as error:
             raise ConfigError(str(error)) from None
         if cfg["threads"] > 0:
+            if cfg["threads"] > (os.cpu_count() or 1):
+                print(
+                    f"warning: threads={cfg['threads']} is more than this machine's {os.cpu_count()} CPU cores: "
+                    "the threads share them and the run is many times slower; use --config.threads="
+                    f"{os.cpu_count()} or fewer (0 keeps torch's default).",
+                    flush=True,
+                )
             torch.set_num_threads(cfg["threads"])
         torch.manual_seed(cfg["seed"])
         try:

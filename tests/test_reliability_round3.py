@@ -1,0 +1,106 @@
+"""Reliability, round 3: damaged checkpoints caught, seeds never counted twice, resumes that say when they are inexact.
+
+Each test is a case of the round's table; each fails without its fix.
+"""
+
+import os
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from launch.training import checkpoints
+from launch.training.train import train
+from tests.fakes import fake_run, smoke_config
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RUN = os.path.join(ROOT, "launch", "run.py")
+TABLE = os.path.join(ROOT, "eval", "table.py")
+RENDER = os.path.join(ROOT, "eval", "render.py")
+
+
+def _cli(*args, timeout=600):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+def _flip_a_bit_in_a_tensor(path: str) -> None:
+    """Flips one bit in the middle of the largest tensor's bytes inside a checkpoint's zip (no CRC is updated)."""
+    with zipfile.ZipFile(path) as zf:
+        info = max((i for i in zf.infolist() if "/data/" in i.filename), key=lambda i: i.file_size)
+    with open(path, "r+b") as f:
+        f.seek(info.header_offset + 26)
+        name_len, extra_len = (int.from_bytes(f.read(2), "little") for _ in range(2))
+        where = info.header_offset + 30 + name_len + extra_len + info.file_size // 2
+        f.seek(where)
+        byte = f.read(1)[0]
+        f.seek(where)
+        f.write(bytes([byte ^ 0x10]))
+
+
+# --- Damaged checkpoints ------------------------------------------------------------------------
+
+
+def test_a_flipped_bit_in_a_stored_tensor_is_refused_naming_the_file_and_the_previous_one(tmp_path):
+    cfg = smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200)
+    train(cfg)
+    older, newest = checkpoints.list_checkpoints(str(tmp_path / "checkpoints"))
+    _flip_a_bit_in_a_tensor(newest)
+    with pytest.raises(checkpoints.CheckpointError) as caught:
+        checkpoints.load(newest)
+    message = str(caught.value)
+    assert f"Checkpoint {newest} is damaged" in message and "checksum" in message, message
+    assert f"The previous complete checkpoint is {older}: delete {newest} to resume from it." in message
+    checkpoints.load(older)  # The one before it is whole.
+    # Resuming and rendering read it through `load`: both are the same one line, nothing resumes.
+    resumed = _cli(RUN, "--config=configs/smoke.py", f"--config.workdir={tmp_path}", "--config.num_steps=600")
+    err = [line for line in resumed.stderr.splitlines() if line.strip()]
+    assert resumed.returncode != 0 and len(err) == 1 and "is damaged" in err[0], resumed.stderr
+    rendered = _cli(RENDER, "--ckpt", str(tmp_path), "--out", str(tmp_path / "v.mp4"), "--episodes", "1")
+    err = [line for line in rendered.stderr.splitlines() if line.strip()]
+    assert rendered.returncode != 0 and len(err) == 1 and "is damaged" in err[0], rendered.stderr
+
+
+def test_a_checkpoint_written_before_checksums_still_loads(tmp_path):
+    import torch
+
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
+    (path,) = checkpoints.list_checkpoints(str(tmp_path / "checkpoints"))
+    state = torch.load(path, weights_only=True)
+    del state[checkpoints.CHECKSUMS]
+    torch.save(state, path)
+    assert checkpoints.load(path)["config"]
+
+
+# --- Seeds counted once -------------------------------------------------------------------------
+
+
+def test_the_table_refuses_a_seed_given_twice_naming_both_runs(tmp_path):
+    fake_run(tmp_path / "a", "dmc:cartpole-swingup", "sac", 0, [1.0, 2.0])
+    fake_run(tmp_path / "a", "dmc:cartpole-swingup", "sac", 1, [1.0, 3.0])
+    for folders in ([tmp_path / "a", tmp_path / "a"], [tmp_path / "a", tmp_path / "copy"]):
+        if not (tmp_path / "copy").exists():
+            import shutil
+
+            shutil.copytree(tmp_path / "a", tmp_path / "copy")
+        done = _cli(TABLE, *map(str, folders), "--out", str(tmp_path / "t"))
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert done.returncode == 2 and len(lines) == 1, done.stderr
+        assert "dmc:cartpole-swingup sac seed 0" in lines[0] and "twice" in lines[0], lines[0]
+
+
+# --- Resumes that cannot be exact say so --------------------------------------------------------
+
+
+def test_a_resume_with_another_thread_count_says_it_is_not_bit_for_bit(tmp_path, capsys):
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200, threads=1))
+    capsys.readouterr()
+    train(smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200, threads=2))
+    out = capsys.readouterr().out
+    assert "Resuming with threads=2 (was 1): the run goes on, but not bit for bit" in out, out
+
+
+def test_threads_beyond_the_machines_cores_are_warned(tmp_path, capsys):
+    train(smoke_config(tmp_path, num_steps=200, eval_every=200, checkpoint_every=200, threads=1000))
+    out = capsys.readouterr().out
+    assert f"warning: threads=1000 is more than this machine's {os.cpu_count()} CPU cores" in out, out
