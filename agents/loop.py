@@ -186,11 +186,12 @@ class EnvironmentLoop:
             )
 
 
-def evaluate(environments, actor: Actor, num_episodes: int) -> np.ndarray:
+def evaluate(environments, actor: Actor, num_episodes: int, should_stop: StopHook | None = None) -> np.ndarray | None:
     """Returns of `num_episodes` whole episodes per environment, `[K, num_episodes]`, without learning.
 
     The K environments step in lockstep with one `select_action` for all; one that has
-    finished its episodes waits for the rest.
+    finished its episodes waits for the rest. `should_stop` is polled after every step:
+    True abandons the evaluation there and returns None (a stop during a long evaluation).
     """
     envs = _as_list(environments)
     returns = np.zeros((len(envs), num_episodes))
@@ -211,4 +212,6 @@ def evaluate(environments, actor: Actor, num_episodes: int) -> np.ndarray:
                 if done[k] < num_episodes:
                     timestep = env.reset()
             timesteps[k] = timestep
+        if should_stop is not None and should_stop():
+            return None
     return returns

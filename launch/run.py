@@ -31,6 +31,8 @@ def main(argv):
     except USER_ERRORS as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    if summary["interrupted"]:  # It said where it stopped; a scheduler must not read this as finished.
+        return 130 if summary["stopped_by"] == "SIGINT" else 143
     returns = [significant(row["eval_return_mean"]) for row in summary["last_eval"]]
     if returns:
         print(f"Done: {summary['steps']} steps; last eval return {', '.join(returns)}; {summary['workdir']}")

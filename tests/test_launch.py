@@ -90,7 +90,8 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
             assert torch.equal(a[net][key], b[net][key]), f"{net}.{key} differs after resume"
 
 
-def test_sigterm_writes_a_final_checkpoint_and_exits_cleanly(tmp_path):
+def test_sigterm_writes_a_final_checkpoint_and_exits_143(tmp_path):
+    """Stopped, not finished: 143 (128 + SIGTERM), so a scheduler does not read the run as done."""
     workdir = str(tmp_path / "run")
     cmd = [
         sys.executable,
@@ -105,8 +106,8 @@ def test_sigterm_writes_a_final_checkpoint_and_exits_cleanly(tmp_path):
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 0, out
-    assert "Stopped by SIGTERM" in out
+    assert proc.returncode == 143, out
+    assert "Stopped by SIGTERM" in out and "Done:" not in out
     final = os.path.realpath(os.path.join(workdir, "checkpoints", "latest"))
     state = torch.load(final, weights_only=True)
     assert state["loop"]["total_steps"] == int(os.path.basename(final)[5:-3]) > 200

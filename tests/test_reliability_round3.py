@@ -4,13 +4,16 @@ Each test is a case of the round's table; each fails without its fix.
 """
 
 import os
+import signal
 import subprocess
 import sys
+import time
 import zipfile
 
 import pytest
 
 from launch.training import checkpoints
+from launch.training.resolve import ConfigError
 from launch.training.train import train
 from tests.fakes import fake_run, smoke_config
 
@@ -44,7 +47,8 @@ def _flip_a_bit_in_a_tensor(path: str) -> None:
 def test_a_flipped_bit_in_a_stored_tensor_is_refused_naming_the_file_and_the_previous_one(tmp_path):
     cfg = smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200)
     train(cfg)
-    older, newest = checkpoints.list_checkpoints(str(tmp_path / "checkpoints"))
+    run = tmp_path / "run"
+    older, newest = checkpoints.list_checkpoints(str(run / "checkpoints"))
     _flip_a_bit_in_a_tensor(newest)
     with pytest.raises(checkpoints.CheckpointError) as caught:
         checkpoints.load(newest)
@@ -53,10 +57,10 @@ def test_a_flipped_bit_in_a_stored_tensor_is_refused_naming_the_file_and_the_pre
     assert f"The previous complete checkpoint is {older}: delete {newest} to resume from it." in message
     checkpoints.load(older)  # The one before it is whole.
     # Resuming and rendering read it through `load`: both are the same one line, nothing resumes.
-    resumed = _cli(RUN, "--config=configs/smoke.py", f"--config.workdir={tmp_path}", "--config.num_steps=600")
+    resumed = _cli(RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=600")
     err = [line for line in resumed.stderr.splitlines() if line.strip()]
     assert resumed.returncode != 0 and len(err) == 1 and "is damaged" in err[0], resumed.stderr
-    rendered = _cli(RENDER, "--ckpt", str(tmp_path), "--out", str(tmp_path / "v.mp4"), "--episodes", "1")
+    rendered = _cli(RENDER, "--ckpt", str(run), "--out", str(tmp_path / "v.mp4"), "--episodes", "1")
     err = [line for line in rendered.stderr.splitlines() if line.strip()]
     assert rendered.returncode != 0 and len(err) == 1 and "is damaged" in err[0], rendered.stderr
 
@@ -65,7 +69,7 @@ def test_a_checkpoint_written_before_checksums_still_loads(tmp_path):
     import torch
 
     train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
-    (path,) = checkpoints.list_checkpoints(str(tmp_path / "checkpoints"))
+    (path,) = checkpoints.list_checkpoints(str(tmp_path / "run" / "checkpoints"))
     state = torch.load(path, weights_only=True)
     del state[checkpoints.CHECKSUMS]
     torch.save(state, path)
@@ -104,3 +108,87 @@ def test_threads_beyond_the_machines_cores_are_warned(tmp_path, capsys):
     train(smoke_config(tmp_path, num_steps=200, eval_every=200, checkpoint_every=200, threads=1000))
     out = capsys.readouterr().out
     assert f"warning: threads=1000 is more than this machine's {os.cpu_count()} CPU cores" in out, out
+
+
+# --- Stops that stop --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_path, sig, code):
+    """An evaluation of many episodes is abandoned within a step of the signal, not finished first; the
+    resumed run redoes it at the step it was due, as the run never stopped would have."""
+    workdir = tmp_path / "run"
+    cmd = [RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
+    cmd += ["--config.num_steps=400", "--config.eval_every=200", "--config.eval_episodes=600"]
+    proc = subprocess.Popen([sys.executable, *cmd], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Step 200's evaluation (600 episodes of 50 steps, seconds) starts once the training rows of step 200 are written.
+    train_csv = workdir / "metrics" / "train.csv"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (train_csv.exists() and "\n200," in train_csv.read_text()):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    start = time.time()
+    out, err = proc.communicate(timeout=300)
+    assert time.time() - start < 30, "the evaluation ran on after the signal"
+    assert proc.returncode == code, out + err
+    assert f"Stopped by {sig.name} at step 200" in out and "Done:" not in out, out
+    assert (
+        not (workdir / "metrics" / "eval.csv").exists()
+        or "\n200," not in (workdir / "metrics" / "eval.csv").read_text()
+    )
+    # Resumed: step 200's evaluation is done first, at step 200 (no row was written for the abandoned one).
+    again = _cli(*cmd)
+    assert again.returncode == 0, again.stdout + again.stderr
+    steps = [line.split(",")[0] for line in (workdir / "metrics" / "eval.csv").read_text().splitlines()[1:]]
+    assert steps == ["200", "400"], steps
+
+
+# --- Reruns that write nothing ------------------------------------------------------------------
+
+
+def test_a_rerun_of_a_finished_run_adds_no_row_and_a_smaller_num_steps_is_refused(tmp_path):
+    settings = {"num_steps": 300, "eval_every": 200, "checkpoint_every": 200}  # The last evaluation off the grid.
+    train(smoke_config(tmp_path, **settings))
+    eval_csv = tmp_path / "run" / "metrics" / "eval.csv"
+    before = eval_csv.read_text()
+    for _ in range(2):
+        train(smoke_config(tmp_path, **settings))
+    assert eval_csv.read_text() == before
+    config = (tmp_path / "run" / "config.json").read_text()
+    with pytest.raises(ConfigError, match="has trained 300 steps, more than num_steps=200"):
+        train(smoke_config(tmp_path, **{**settings, "num_steps": 200}))
+    assert (tmp_path / "run" / "config.json").read_text() == config
+
+
+# --- Sweeps -------------------------------------------------------------------------------------
+
+
+def _sweep_cli(tmp_path, body: str):
+    path = tmp_path / "sweep.py"
+    path.write_text(
+        "from ml_collections import config_dict\n\n\ndef get_config():\n    sweep = config_dict.ConfigDict()\n"
+        "    sweep.base = 'configs/smoke.py'\n    sweep.envs = ('dmc:cartpole-swingup',)\n"
+        f"    sweep.seeds = (0, 1)\n{body}    return sweep\n"
+    )
+    return _cli(os.path.join(ROOT, "launch", "sweep.py"), f"--sweep={path}", f"--dir={tmp_path / 'out'}")
+
+
+@pytest.mark.parametrize(
+    "body,fragment",
+    [
+        (
+            "    sweep.arms = {'fixed': {'config': 'sspg', 'overrides': {}},\n"
+            "                  'fixed': {'config': 'sac', 'overrides': {}}}\n",
+            "'fixed' is a key twice in one dict (lines 9 and 10)",
+        ),
+        ("    sweep.agents = ('sspg',)\n    sweep.overrides = {'num_seeds': 2}\n", "sweep override 'num_seeds'"),
+        ("    sweep.agents = ('sspg',)\n    sweep.overrides = {'seeds': (3, 4)}\n", "sweep override 'seeds'"),
+    ],
+)
+def test_sweeps_that_would_lose_an_arm_or_count_a_seed_twice_are_one_line(tmp_path, body, fragment):
+    done = _sweep_cli(tmp_path, body)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:"), done.stderr
+    assert fragment in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()

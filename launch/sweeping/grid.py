@@ -109,8 +109,8 @@ def refuse_duplicate_keys(name: str, what: str, shown: str | None = None) -> Non
                 if isinstance(key, ast.Constant) and isinstance(key.value, str | int):
                     if key.value in first:
                         raise SweepError(
-                            f"{what} {shown or name}: {key.value!r} is a key twice in one dict (lines {first[key.value]} "
-                            f"and {key.lineno}); only the last would count: give each its own name."
+                            f"{what} {shown or name}: {key.value!r} is a key twice in one dict (lines "
+                            f"{first[key.value]} and {key.lineno}); only the last would count: give each its own name."
                         )
                     first[key.value] = key.lineno
 
@@ -132,6 +132,12 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
         raise SweepError(f"the sweep file has {what}; its fields are {', '.join(FIELDS)}.")
     module = load_python_file(values["base"], "config file for the sweep's base", "base='configs/walker.py'")
     overrides = flatten(values.get("overrides") or {})
+    for key in ("num_seeds", "seeds", "seed"):  # The sweep lays out its seeds: an override would count one twice.
+        if key in overrides:
+            raise SweepError(
+                f"sweep override {key!r}: a sweep's seeds are its own (sweep.seeds, and sweep.seeds_per_cell to "
+                "train several as one group); drop the override."
+            )
     arms = _arms(values.get("arms"))
     if "agents" not in values:
         values["agents"] = list(arms)

@@ -156,6 +156,12 @@ def setup(config) -> Run:
         loop = agents.EnvironmentLoop(envs, agent)
         state = RunState(cfg, agent, envs, eval_envs, loop, Schedule.start(cfg), Clock())
         if latest is not None:
+            done = int(latest["loop"]["total_steps"])
+            if done > cfg["num_steps"]:  # Its config.json would say num_steps for a run that trained more.
+                raise ConfigError(
+                    f"{workdir} has trained {done} steps, more than num_steps={cfg['num_steps']}: pass "
+                    f"--config.num_steps={done} or more to rerun or extend it, or choose another --config.workdir."
+                )
             try:
                 state.restore(latest)
             except ReplayMismatch as error:
@@ -226,6 +232,10 @@ class _Trainer:
             )
         try:
             with _stop_on_signals(self._on_signal), _at_the_door("training", lambda: state.loop.total_steps):
+                step = state.loop.total_steps
+                due = self.run.resumed_from is not None and 0 < step < cfg["num_steps"]
+                if due and state.schedule.next_eval <= step:
+                    self._evaluate(step)  # The evaluation a stop interrupted, at the step it was due.
                 state.loop.run(
                     num_steps=cfg["num_steps"] - state.loop.total_steps,
                     on_step=self._on_step,
@@ -233,8 +243,8 @@ class _Trainer:
                     should_stop=lambda: self.stop_signal is not None,
                 )
             step = state.loop.total_steps
-            if step >= cfg["num_steps"] and state.schedule.next_eval - cfg["eval_every"] < step:
-                self._evaluate(step)  # The final policy is always evaluated.
+            if step >= cfg["num_steps"] and not (self.last_eval and self.last_eval[0]["step"] >= step):
+                self._evaluate(step)  # The final policy is always evaluated, once (a rerun adds no row).
             if step != self.saved_step:
                 self._save()
         finally:
@@ -250,6 +260,7 @@ class _Trainer:
             "checkpoint": self.checkpoint,
             "last_eval": self.last_eval,  # One row per seed (empty before the first evaluation).
             "interrupted": self.stop_signal is not None,
+            "stopped_by": self.stop_signal,  # SIGINT, SIGTERM, the STOP file, or None.
         }
 
     def _on_signal(self, name: str) -> None:
@@ -292,8 +303,15 @@ class _Trainer:
         )
 
     def _evaluate(self, step: int) -> None:
+        envs = self.state.eval_envs
+        before = [env.rng_state() for env in envs]
         with _at_the_door("evaluation", lambda: step):
-            returns = agents.evaluate(self.state.eval_envs, self.run.evaluator, self.cfg["eval_episodes"])
+            stop = lambda: self.stop_signal is not None  # noqa: E731
+            returns = agents.evaluate(envs, self.run.evaluator, self.cfg["eval_episodes"], should_stop=stop)
+        if returns is None:  # Stopped: undone, so the checkpoint holds the state before it, and a resume redoes it.
+            for env, rng in zip(envs, before):
+                env.set_rng_state(rng)
+            return
         wall_time = self.state.clock.elapsed()
         self.last_eval = [evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
         for logs, row in zip(self.logs, self.last_eval):
