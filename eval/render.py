@@ -37,7 +37,15 @@ def load_actor(state: dict, env, device: str = "cpu"):
         raise RenderError(f"{state['path']} holds a group of {len(saved['seeds'])} seeds: pass --ckpt one of {seeds}.")
     config = registry.resolve(saved["agent"])
     agent = checkpoints.saved_agent(state)
-    return agents.evaluation_actor(config, env, agent, device=device, seed_index=state["seed_index"])
+    try:
+        return agents.evaluation_actor(config, env, agent, device=device, seed_index=state["seed_index"])
+    except (RuntimeError, KeyError) as error:  # load_state_dict's many-line "size mismatch for ...".
+        detail = next((line.strip() for line in str(error).splitlines() if "mismatch" in line or "Missing" in line), "")
+        raise RenderError(
+            f"{state['path']}: its policy weights do not fit the networks its saved agent config describes "
+            f"({detail or type(error).__name__}); the checkpoint was edited, or written by another version of the "
+            "agent: render it from the commit that trained it."
+        ) from None
 
 
 def default_output(path: str, seed: int, group_seed: int | None = None) -> str:

@@ -43,6 +43,9 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
             if isinstance(error, (AttributeError, KeyError)):
                 name = message.strip("\"'")  # Without the repr's quotes.
                 message = f"no such {flag} field: {name}"
+        except Exception as error:  # noqa: BLE001 - the file's own code raised anything else: its one line.
+            in_file = True
+            message = f"{type(error).__name__}: {error}"
         message = " ".join(message.replace("\\n", " ").replace("\\'", "'").replace("\n", " ").split())
         overrides = [a.split("=")[0] for a in argv[1:] if a.startswith(f"--{flag}.")]
         where = file_arg if in_file else ", ".join(overrides) or file_arg or flag

@@ -192,3 +192,45 @@ def test_sweeps_that_would_lose_an_arm_or_count_a_seed_twice_are_one_line(tmp_pa
     assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:"), done.stderr
     assert fragment in lines[0], lines[0]
     assert not (tmp_path / "out").exists()
+
+
+# --- One line for what a user gave ----------------------------------------------------------------
+
+
+def test_a_config_or_sweep_file_whose_get_config_raises_is_one_line_naming_it(tmp_path):
+    broken = tmp_path / "broken.py"
+    broken.write_text("def get_config(variant=None):\n    raise RuntimeError('broken on purpose')\n")
+    for entry, flag in (("run.py", "config"), ("sweep.py", "sweep")):
+        args = [os.path.join(ROOT, "launch", entry), f"--{flag}={broken}"]
+        done = _cli(*args, *([f"--dir={tmp_path / 'out'}"] if flag == "sweep" else []))
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert done.returncode == 2 and len(lines) == 1, done.stderr
+        assert lines[0] == f"error: bad {flag} ({broken}): RuntimeError: broken on purpose", lines[0]
+
+
+def test_rendering_a_checkpoint_whose_weights_do_not_fit_its_config_is_one_line(tmp_path):
+    import json
+
+    import torch
+
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
+    (path,) = checkpoints.list_checkpoints(str(tmp_path / "run" / "checkpoints"))
+    state = torch.load(path, weights_only=True)
+    config = json.loads(state["config"])
+    config["agent"]["hidden"] = [48, 48]  # The weights are 32 wide.
+    state["config"] = json.dumps(config)
+    state[checkpoints.CHECKSUMS] = checkpoints.checksums({k: v for k, v in state.items() if k != "checksums"})
+    torch.save(state, path)
+    done = _cli(RENDER, "--ckpt", path, "--out", str(tmp_path / "v.mp4"))
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert "policy weights do not fit the networks its saved agent config describes" in lines[0], lines[0]
+    assert "size mismatch" in lines[0]
+
+
+def test_a_single_run_on_a_groups_seed_folder_is_refused(tmp_path):
+    group = tmp_path / "run"
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200, seeds=(0, 1)))
+    with pytest.raises(ConfigError, match=f"{group / 'seed0'} is a seed's folder of the group trained in {group}"):
+        train(smoke_config(tmp_path, num_steps=400, workdir=str(group / "seed0")))
+    assert not (group / "seed0" / "checkpoints").exists()

@@ -120,6 +120,12 @@ def _group_seed(path: str) -> tuple[str, int] | None:
     return group_dir, group["seeds"].index(own["seed"])
 
 
+def group_of_seed_folder(path: str) -> str | None:
+    """The group's workdir when `path` is one of its seeds' folders (`<group>/seed<s>/`), else None."""
+    found = _group_seed(path) if os.path.isdir(path) else None
+    return None if found is None else found[0]
+
+
 def locate(path: str) -> tuple[str, int | None]:
     """A checkpoint file from a file, a `checkpoints/` folder, a run's workdir or a group's seed workdir.
 

@@ -77,6 +77,12 @@ def setup(config) -> Run:
     """
     cfg = resolve.resolve_config(config)
     workdir = cfg["workdir"]
+    group = checkpoints.group_of_seed_folder(workdir) if cfg["num_seeds"] == 1 else None
+    if group is not None:  # Its checkpoints are the group's: a run of its own there would train beside it.
+        raise ConfigError(
+            f"{workdir} is a seed's folder of the group trained in {group}: resume the group there "
+            f"(--config.workdir={group} with its seeds), or choose another --config.workdir."
+        )
     try:
         lock = WorkdirLock(workdir).acquire()
     except OSError as error:
