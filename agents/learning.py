@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import abc
 import copy
+import zlib
 from typing import Any
 
 import torch
@@ -94,6 +95,7 @@ class OffPolicyLearner(Learner, abc.ABC):
         self._critic_params = list(self.critic.parameters())
         self._policy_params = list(self.policy.parameters())
         self.num_updates = 0
+        self.reseeded: set[str] = set()  # Generators a checkpoint of another device re-seeded (`load_state_dict`).
         self.compiled = CompiledUpdate(self) if compile else None
 
     @classmethod
@@ -155,7 +157,11 @@ class OffPolicyLearner(Learner, abc.ABC):
                     obj.copy_(state[name])
             elif isinstance(obj, list):
                 for g, saved in zip(obj, state[name]):
-                    g.set_state(saved)
+                    if saved.numel() == g.get_state().numel():
+                        g.set_state(saved)
+                    else:  # Saved on another device (a CPU generator's state is not a GPU one's): re-seeded from it.
+                        g.manual_seed(zlib.crc32(saved.cpu().numpy().tobytes()))
+                        self.reseeded.add(name)
             else:
                 obj.load_state_dict(state[name])
         self.num_updates = int(state["num_updates"])

@@ -32,8 +32,9 @@ def bfloat16_supported(device: torch.device) -> bool:
     """Whether `device` has fast bfloat16 matmuls."""
     import torch
 
-    if device.type == "cuda":
-        return torch.cuda.is_bf16_supported()
+    if device.type == "cuda":  # Native bfloat16 (Ampere and later) on the run's own GPU, not emulated.
+        index = device.index if device.index is not None else torch.cuda.current_device()
+        return torch.cuda.get_device_properties(index).major >= 8
     return device.type == "cpu" and bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
 
 
@@ -51,9 +52,13 @@ def choose(requested: str, supported: bool, device_type: str = "cpu") -> str:
     if requested == "auto":
         return "bfloat16" if supported else "float32"
     if requested == "bfloat16" and not supported:
+        why = (
+            "it is older than Ampere (compute capability 8.0), so they would be emulated"
+            if device_type == "cuda"
+            else "oneDNN has no AVX-512 or AMX bfloat16 path here; emulated they are many times slower than float32"
+        )
         raise PrecisionError(
-            f"precision='bfloat16' but this {device_type} has no bfloat16 matmuls (oneDNN has no AVX-512 or "
-            "AMX bfloat16 path here; emulated they are many times slower than float32): use "
+            f"precision='bfloat16' but this {device_type} has no bfloat16 matmuls ({why}): use "
             "--config.precision=float32, or auto to take bfloat16 where a machine has it."
         )
     return requested

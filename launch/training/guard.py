@@ -40,8 +40,11 @@ class FinitenessGuard:
         if not metrics or metrics is self._seen:
             return  # No update since the last check.
         self._seen = metrics
-        raw = [torch.as_tensor(v).detach().reshape(-1) for v in metrics.values()]  # Each [K] (or a number).
-        values = torch.cat(raw).float()
+        # Each [K] (or a number); on the device of the first tensor, so CUDA metrics, CPU tensors and
+        # numbers mix (one copy per CPU metric on a GPU run, no sync but the one read below).
+        device = next((v.device for v in metrics.values() if isinstance(v, torch.Tensor)), torch.device("cpu"))
+        raw = [torch.as_tensor(v, device=device).detach().reshape(-1) for v in metrics.values()]
+        values = torch.cat([v.float() for v in raw])
         largest = values.abs().max().item()  # NaN propagates through max: one read checks all.
         if math.isfinite(largest) and largest <= DIVERGING:
             return

@@ -11,6 +11,7 @@ import datetime
 import json
 import math
 import os
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -81,12 +82,9 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
     _check(ok, "video_size", "(height, width), even positive integers (H.264)", size)
     cfg["video_size"] = list(size)
     device = str(cfg["device"])
-    _check(device == "cpu" or device.startswith("cuda"), "device", "'cpu' or 'cuda[:N]'", device)
+    _check(re.fullmatch(r"cpu|cuda(:\d+)?", device) is not None, "device", "'cpu', 'cuda' or 'cuda:N'", device)
     if device.startswith("cuda"):
-        import torch
-
-        if not torch.cuda.is_available():
-            raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
+        _check_cuda(device)
     cfg["precision"] = _resolve_precision(cfg.get("precision"), device, saved)
     _check(isinstance(cfg["compile"], bool), "compile", "True or False", cfg["compile"])
     if not cfg["workdir"]:
@@ -99,6 +97,25 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
         cfg["workdir"] = os.path.join("runs", f"{label}-{cfg['env'].replace(':', '_')}-{which}-{stamp}")
     check_workdir(cfg["workdir"])
     return cfg
+
+
+def _check_cuda(device: str) -> None:
+    """Refuses a CUDA device this torch or this machine does not have, in one line naming the fix."""
+    import torch
+
+    if torch.version.cuda is None:
+        raise ConfigError(
+            f"device={device!r} but this torch ({torch.__version__}) is a CPU build: install a CUDA build of torch "
+            "(see README, 'On a GPU'), or use --config.device=cpu."
+        )
+    if not torch.cuda.is_available():
+        raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
+    index = int(device.partition(":")[2] or 0)
+    if index >= torch.cuda.device_count():
+        raise ConfigError(
+            f"device={device!r} but this machine has {torch.cuda.device_count()} CUDA device(s), cuda:0 to "
+            f"cuda:{torch.cuda.device_count() - 1}; use one of those."
+        )
 
 
 def _resolve_precision(requested: str | None, device: str, saved: dict[str, Any] | None) -> str:

@@ -65,8 +65,9 @@ class RunState:
 
     def state_dict(self) -> dict[str, Any]:
         rng = {"torch": torch.get_rng_state()}
-        if torch.cuda.is_available():
-            rng["cuda"] = torch.cuda.get_rng_state_all()
+        device = torch.device(self.config["device"])
+        if device.type == "cuda":  # The run's own GPU's; a CPU run saves none (it may resume anywhere).
+            rng["cuda_device"] = torch.cuda.get_rng_state(device)
         return {
             "config": json.dumps(self.config, sort_keys=True),
             "agent": self.agent.state_dict(),
@@ -81,8 +82,11 @@ class RunState:
         """Puts back what `state_dict` returned (a checkpoint loaded on the CPU)."""
         self.agent.load_state_dict(state["agent"])
         torch.set_rng_state(state["rng"]["torch"])
-        if "cuda" in state["rng"] and torch.cuda.is_available():
-            torch.cuda.set_rng_state_all(state["rng"]["cuda"])
+        device = torch.device(self.config["device"])
+        if device.type == "cuda" and "cuda_device" in state["rng"]:
+            torch.cuda.set_rng_state(state["rng"]["cuda_device"], device)
+        # A CPU run resumed on a GPU (or back) starts the GPU's global generator afresh; the agents draw
+        # from their own per-seed generators (their noise, below), never from it.
         for env, rng in zip(self.eval_envs, state["eval_env_rng"]):
             env.set_rng_state(rng)
         self.loop.load_state_dict(state["loop"])  # Replays each training environment's episode in progress.

@@ -172,6 +172,14 @@ def setup(config) -> Run:
                 state.restore(latest)
             except ReplayMismatch as error:
                 raise checkpoints.CheckpointError(f"{latest['path']}: {error}") from None
+            reseeded = getattr(agent.learner, "reseeded", set())
+            if reseeded:
+                print(
+                    f"Resuming on {cfg['device']} a run saved on another device: its {', '.join(sorted(reseeded))} "
+                    "generators were re-seeded from their saved states (a GPU's cannot take a CPU's), so the "
+                    "run goes on with other random draws than it would have had.",
+                    flush=True,
+                )
     except BaseException:
         lock.release()
         raise

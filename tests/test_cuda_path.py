@@ -1,0 +1,91 @@
+"""The CUDA path, checked on a CPU: device strings, bfloat16 on old GPUs, RNG states across devices, the guard.
+
+No GPU is needed: where the code asks torch about CUDA, torch's answers are faked with monkeypatch.
+"""
+
+from __future__ import annotations
+
+import types
+
+import pytest
+import torch
+
+from agents import precision
+from launch.training import checkpoints
+from launch.training.guard import FinitenessGuard, NonFiniteError
+from launch.training.resolve import ConfigError, resolve_config
+from launch.training.train import train
+from tests.fakes import smoke_config
+
+
+def _fake_gpus(monkeypatch, count: int = 1, major: int = 8) -> None:
+    """A CUDA build of torch that sees `count` GPUs of compute capability `major`.x."""
+    monkeypatch.setattr(torch.version, "cuda", "12.4")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: count)
+    monkeypatch.setattr(torch.cuda, "current_device", lambda: 0)
+    monkeypatch.setattr(torch.cuda, "get_device_properties", lambda index: types.SimpleNamespace(major=major))
+
+
+@pytest.mark.parametrize(
+    "device,gpus,fragment",
+    [
+        ("cudafoo", None, "device must be 'cpu', 'cuda' or 'cuda:N'"),
+        ("gpu", None, "device must be 'cpu', 'cuda' or 'cuda:N'"),
+        ("cuda", None, "is a CPU build: install a CUDA build of torch"),
+        ("cuda:3", 1, "this machine has 1 CUDA device(s), cuda:0 to cuda:0"),
+    ],
+)
+def test_a_device_this_machine_lacks_is_one_line_before_anything_is_built(
+    tmp_path, monkeypatch, device, gpus, fragment
+):
+    if gpus is not None:
+        _fake_gpus(monkeypatch, gpus)
+    elif device == "cuda" and torch.version.cuda is not None:
+        pytest.skip("this torch is a CUDA build")
+    with pytest.raises(ConfigError) as caught:
+        resolve_config(smoke_config(tmp_path, device=device))
+    assert fragment in str(caught.value) and "\n" not in str(caught.value), caught.value
+
+
+def test_bfloat16_is_refused_on_a_gpu_that_would_emulate_it_and_asked_of_the_runs_own_gpu(monkeypatch):
+    _fake_gpus(monkeypatch, count=2, major=7)  # Volta/Turing: bfloat16 emulated.
+    assert not precision.bfloat16_supported(torch.device("cuda:1"))
+    with pytest.raises(precision.PrecisionError, match="older than Ampere"):
+        precision.choose("bfloat16", False, "cuda")
+    asked = []
+    monkeypatch.setattr(
+        torch.cuda, "get_device_properties", lambda i: asked.append(i) or types.SimpleNamespace(major=9)
+    )
+    assert precision.bfloat16_supported(torch.device("cuda:1")) and asked == [1]
+
+
+def test_the_guard_takes_numbers_and_tensors_alike():
+    guard = FinitenessGuard(list, print, (0,))
+    guard.check_metrics({"loss": torch.tensor([0.5]), "count": 3, "lr": 1e-3}, step=1)
+    with pytest.raises(NonFiniteError, match="q became nan at step 2"):
+        guard.check_metrics({"loss": torch.tensor([0.5]), "q": float("nan")}, step=2)
+    with pytest.raises(NonFiniteError, match="actor_loss became nan at step 3"):
+        guard.check_metrics({"loss": 0.5, "actor_loss": torch.tensor(float("nan"))}, step=3)
+
+
+def test_a_cpu_run_saves_no_gpu_rng_state(tmp_path):
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
+    state = checkpoints.load(str(tmp_path / "run"))
+    assert set(state["rng"]) == {"torch"}
+
+
+def test_a_run_saved_on_another_device_resumes_with_its_noise_reseeded_and_says_so(tmp_path, capsys):
+    """A GPU's generator state is 16 bytes, a CPU's 5056: loading one into the other re-seeds from it."""
+    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
+    (path,) = checkpoints.list_checkpoints(str(tmp_path / "run" / "checkpoints"))
+    state = torch.load(path, weights_only=True)
+    noise = state["agent"]["learner"]["noise"]
+    state["agent"]["learner"]["noise"] = [torch.arange(16, dtype=torch.uint8) + k for k in range(len(noise))]
+    state[checkpoints.CHECKSUMS] = checkpoints.checksums({k: v for k, v in state.items() if k != "checksums"})
+    torch.save(state, path)
+    capsys.readouterr()
+    summary = train(smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200))
+    assert summary["steps"] == 400
+    out = capsys.readouterr().out
+    assert "a run saved on another device: its noise generators were re-seeded" in out, out
