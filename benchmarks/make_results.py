@@ -18,6 +18,39 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 
 SECTIONS = [
     (
+        "throughput_float32",
+        "Speed in float32 with the compiled update (the float32 speed issue's bars: one seed at 2x SB3 SAC and "
+        "1.3x sbx SAC, five seeds as a group at 2x one seed)",
+        "bash benchmarks/record.sh throughput_float32 python benchmarks/throughput.py --rounds 12 "
+        "--sbx-python /tmp/sbx/bin/python",
+        "On a 2-core Xeon (Ice Lake, AVX-512, no AMX), one run on a quiet machine. The update is one compiled "
+        "graph by default now (`agents/compiled.py`; `K1-float32-eager` is the update as it was): one float32 "
+        "seed trains 1.6x its eager steps per second and **2.32x (Walker2d-v5) and 2.28x (walker-walk) SB3 "
+        "SAC's**: that bar is met. Against sbx (SB3 in JAX, timed from its own venv, Walker2d-v5 only, its JAX "
+        "compile outside the timing) it is **1.25x** [1.23, 1.27], short of the 1.3x bar; two earlier runs of the "
+        "same benchmark that session gave 1.20x (sbx's compile then inside one round) and 1.30x. Five seeds as one "
+        "group train **1.25x** the seed-steps per second of one seed, far from 2x: the compiled update gains more "
+        "for one seed (1.6x) than for five, so the group's old advantage, the per-op overhead it shared, is mostly "
+        "gone. The update is 0.65 GFLOP (FLOP counter: matmuls of forwards and backwards); one compiled seed runs "
+        "its matmuls at 37% of `torch.mm`'s rate over a whole training step, five seeds at 48%: the rest is the "
+        "simulator, acting, replay and the memory-bound passes between the matmuls. The eager update at one "
+        "seed reached 24%. sbx installs with `python3 -m venv /tmp/sbx && /tmp/sbx/bin/pip install "
+        'sbx-rl==0.28.0 "gymnasium[mujoco]"`.',
+    ),
+    (
+        "update_speed_graph",
+        "The compiled update against the eager one (the update alone, one thread, as a campaign cell runs)",
+        "bash benchmarks/record.sh update_speed_graph python benchmarks/update_speed.py --groups 1:float32 "
+        "1:float32:graph 1:float32:cpp 5:float32 5:float32:graph --threads 1 --rounds 10",
+        "`:graph` is the default update (`agents/compiled.py`): 1.60x the eager update for one seed, on one "
+        "thread; five seeds as one group, compiled, 1.63x one eager seed per seed-update, so about one compiled "
+        "seed's rate: on one thread the group no longer buys update speed. `:cpp` (inductor's C++ wrapper, which "
+        "removes the Python between kernels) measured the same as the default within the interval and took "
+        "about 8x as long to compile in a scratch comparison, so it is not used. Kept: the compiled graph. Its "
+        "arithmetic is the eager update's (`tests/test_compiled.py`: the same noise, the first update equal to "
+        "float32 rounding, 300 updates of every learner within 1% in losses and 5% of the weights' movement).",
+    ),
+    (
         "throughput_seed_groups",
         "Seeds as a batch axis and bfloat16: aggregate seed-steps per second (the speed issue's bars: K=5 "
         "bfloat16 at 3x ours K=1 float32, K=1 at 2x SB3 SAC)",
@@ -232,10 +265,16 @@ def _fidelity(root: str) -> list[str]:
 DMC100K = ("dmc100k", "dmc100k_official")  # The two sweeps' --dir under benchmarks/results/.
 DMC100K_FLAGS = ["--reference", "benchmarks/dmc100k_reference.json", "--baseline", "sac", "--steps", "100000"]
 DMC100K_OUT = "benchmarks/results/dmc100k/results"
-GYM300K = ("gym300k",)
-GYM300K_REFERENCE = "benchmarks/gym300k_reference.json"
-GYM300K_FLAGS = ["--reference", GYM300K_REFERENCE, "--baseline", "sac", "--steps", "100000", "300000"]
-GYM300K_OUT = "benchmarks/results/gym300k/results"
+GYM_REFERENCE = "benchmarks/gym300k_reference.json"  # SimbaV2's SAC at 100k and 300k, and the paper's Table 1.
+GYM_BUDGETS = {"gym100k": [100_000], "gym300k": [100_000, 300_000]}  # Each sweep's tables; its last is its own.
+
+
+def _gym_flags(name: str) -> list[str]:
+    return ["--reference", GYM_REFERENCE, "--baseline", "sac", "--steps", *map(str, GYM_BUDGETS[name])]
+
+
+def _gym_out(name: str) -> str:
+    return f"benchmarks/results/{name}/results"
 
 
 def _table_command(names: tuple[str, ...], flags: list[str], out: str) -> str:
@@ -243,7 +282,6 @@ def _table_command(names: tuple[str, ...], flags: list[str], out: str) -> str:
 
 
 DMC100K_TABLE = _table_command(DMC100K, DMC100K_FLAGS, DMC100K_OUT)
-GYM300K_TABLE = _table_command(GYM300K, GYM300K_FLAGS, GYM300K_OUT)
 
 
 def _sweep_tables(names: tuple[str, ...], flags: list[str], out: str) -> tuple[str, str | None, list[str]]:
@@ -304,47 +342,56 @@ def _dmc100k() -> list[str]:
     return [heading, protocol, status, page, figure, _temperature(dirs), _learners(dirs, 100_000)]
 
 
-def _gym300k() -> list[str]:
-    """The Gymnasium table (the paper's claim), from its sweep's logs, as DMC-100k's."""
+def _gym(name: str) -> list[str]:
+    """A Gymnasium table (the paper's claim) at its sweep's budget, from its logs, as DMC-100k's."""
     from benchmarks.gym_claim import SSPG_ARMS, claim, last_training_returns, training_table
     from eval.plot import agent_label, find_runs, load_groups
     from eval.table import load_reference
     from launch.sweeping.grid import load_python_file
 
-    heading = "## Gymnasium MuJoCo v5: the paper's claim, SSPG against SAC (4 tasks x 5 seeds, 300k steps)\n"
+    steps = GYM_BUDGETS[name][-1]
+    budget = f"{steps // 1000}k"
+    flags, out = _gym_flags(name), _gym_out(name)
+    sweep = load_python_file(f"sweeps/{name}.py", "sweep file").get_config()
+    per_cell = sweep.get("seeds_per_cell", 1)
+    heading = f"## Gymnasium MuJoCo v5: the paper's claim, SSPG against SAC (4 tasks x 5 seeds, {budget} steps)\n"
+    early = (
+        " At 100k steps this tests the claim early in training only: the paper's curves run past 300k."
+        if steps == 100_000
+        else ""
+    )
     protocol = (
         'The paper claims SSPG "performs comparably or outperforms SAC in all environments" of Gym MuJoCo '
-        "(v2, training returns of five seeds, no intervals). The protocol: `sweeps/gym300k.py`, Hopper, "
+        f"(v2, training returns of five seeds, no intervals). The protocol: `sweeps/{name}.py`, Hopper, "
         "Walker2d, HalfCheetah and Ant v5, three arms with no per-task tuning: `sspg` (the default: alpha "
         "learned toward -|A| on `H(.|s')`), `sspg-fixed` (alpha fixed at 0.2, the paper's and the authors' "
-        "setting, made for Gym's reward scale) and `sac` (as shipped); seeds 0-4, two to a cell, bfloat16; "
-        "deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment. "
-        "Intervals as DMC-100k's. Published SAC figures, and the aggregate's normalising scores, are "
-        "SimbaV2's SAC baseline at the same budgets on Gym **v4** (`benchmarks/gym300k_reference.json`). "
-        "Run: `python launch/sweep.py --sweep=sweeps/gym300k.py --dir=benchmarks/results/gym300k` (finished "
-        f"cells are skipped); regenerate the table and figure: `{GYM300K_TABLE}`, and this page: "
-        "`python benchmarks/make_results.py`.\n"
+        f"setting, made for Gym's reward scale) and `sac` (as shipped); seeds 0-4, {per_cell} to a cell, "
+        f"float32, {budget} steps; deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a "
+        f"separate environment.{early} Intervals as DMC-100k's. Published SAC figures, and the aggregate's "
+        "normalising scores, are SimbaV2's SAC baseline at the same budgets on Gym **v4** "
+        f"(`{GYM_REFERENCE}`). Run: `python launch/sweep.py --sweep=sweeps/{name}.py "
+        f"--dir=benchmarks/results/{name}` (finished cells are skipped); regenerate the table and figure: "
+        f"`{_table_command((name,), flags, out)}`, and this page: `python benchmarks/make_results.py`.\n"
     )
-    status, page, dirs = _sweep_tables(GYM300K, GYM300K_FLAGS, GYM300K_OUT)
+    status, page, dirs = _sweep_tables((name,), flags, out)
     if page is None:
         return [heading, protocol, status]
     groups = load_groups(find_runs(dirs))
-    envs = load_python_file("sweeps/gym300k.py", "sweep file").get_config().envs
-    reading = "The paper's claim, by the same intervals at 300k steps: " + (
-        claim(groups, 300_000, len(envs)) or "no arm has a verdict yet."
+    reading = f"The paper's claim, by the same intervals at {budget} steps: " + (
+        claim(groups, steps, len(sweep.envs)) or "no arm has a verdict yet."
     )
-    paper = load_reference(os.path.join(ROOT, GYM300K_REFERENCE)).training
-    returns = last_training_returns(find_runs(dirs), 300_000, agent_label)
+    paper = load_reference(os.path.join(ROOT, GYM_REFERENCE)).training
+    returns = last_training_returns(find_runs(dirs), steps, agent_label)
     arms = [a for a in (*SSPG_ARMS, "sac") if any(a in v for v in returns.values())]
     training = (
         "### The paper's metric: the return of the last training episode\n\n"
-        "Each seed's last training episode ending by 300k steps (train.csv; mean ± std over seeds, their number "
-        "in brackets), beside the paper's Table 1. The paper's figures are Gym **v2** at a budget it does not "
-        "state (its curves run past 300k), so they say where ours stand, not who wins.\n\n"
+        f"Each seed's last training episode ending by {budget} steps (train.csv; mean ± std over seeds, their "
+        "number in brackets), beside the paper's Table 1. The paper's figures are Gym **v2** at a budget it does "
+        f"not state (its curves run past 300k), so they say where ours stand, not who wins.\n\n"
         + training_table(returns, paper[0] if paper else None, arms)
     )
-    figure = "![Gymnasium curves](benchmarks/results/gym300k/results.png)\n"
-    return [heading, protocol, status, page, figure, reading + "\n", training, _learners(dirs, 300_000)]
+    figure = f"![Gymnasium curves](benchmarks/results/{name}/results.png)\n"
+    return [heading, protocol, status, page, figure, reading + "\n", training, _learners(dirs, steps)]
 
 
 def _temperature(dirs: list[str], step: int = 100_000) -> str:
@@ -545,6 +592,14 @@ def main() -> None:
         "dmc:cartpole-swingup --steps 50000 --start-steps 5000 --eval-every 2500` (and `--agent sac` for SAC). "
         "Logs: `benchmarks/results/learn_bf16/`.",
     )
+    parts += _learning(
+        "learn_compiled",
+        "### The same bars with the compiled update (the default since the float32 speed issue)",
+        "SSPG's and SAC's runs above repeated with the update compiled as one graph (`agents/compiled.py`, "
+        "`compile=True`, the default), float32, the three seeds as one group, one thread per group, on the Xeon "
+        "(Ice Lake). Regenerate: `bash benchmarks/run_learning_compiled.sh`. Logs: "
+        "`benchmarks/results/learn_compiled/`.",
+    )
     td3_bar = ("dmc:cartpole-swingup", "td3", 700.0)
     parts += _learning(
         "learn_td3",
@@ -581,7 +636,8 @@ def main() -> None:
         first_at=td3_bar,
     )
     parts += _dmc100k()
-    parts += _gym300k()
+    parts += _gym("gym100k")
+    parts += _gym("gym300k")
     fidelity = os.path.join(RESULTS, "fidelity")
     if os.path.isdir(fidelity):
         parts += _fidelity(fidelity)

@@ -12,8 +12,10 @@ train.csv logs each training episode's return beside it (the paper's metric).
 
 Layout, and what it costs. A cell must finish inside one session (a fresh machine keeps no
 checkpoints), so the seeds go two to a cell: (0, 1), (2, 3) and (4), 36 cells, one torch thread
-each, two at a time, in bfloat16 (so, as `sweeps/dmc100k.py`, only where the CPU has bfloat16
-matmuls; elsewhere the sweep is refused at the door). The estimate behind it, from committed
+each, two at a time, in float32 (it first pinned bfloat16, which only some CPUs have; no cell had
+run). At 100k steps the same protocol is `sweeps/gym100k.py`, what a 2-core CPU can pay now. The
+estimate below is the bfloat16 one of a Xeon with AMX; in float32 on a CPU without AMX a 2-seed
+cell takes longer, so this sweep waits for a faster machine. The estimate behind it, from committed
 measurements on the 2-core Xeon with AMX: the DMC-100k `sspg` walker-walk cell (5 seeds) took
 4726 s for 100k steps, 47 ms a step two cells at a time (its `cell.json`); a K=2 bfloat16 update
 costs 0.56x a K=5 one and K=1 0.36x (`benchmarks/results/update_speed_groups.txt`). So a 5-seed
@@ -41,6 +43,6 @@ def get_config():
         "eval_every": 10_000,
         "eval_episodes": 10,
         "checkpoint_every": 10_000,
-        "precision": "bfloat16",
+        "precision": "float32",  # Every CPU and GPU has it; bfloat16 would refuse a machine without.
     }
     return sweep

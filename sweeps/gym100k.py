@@ -1,0 +1,41 @@
+"""The paper's own claim at a budget a 2-core CPU can pay: SSPG against SAC on Gymnasium MuJoCo v5, 100k steps.
+
+    python launch/sweep.py --sweep=sweeps/gym100k.py --dir=benchmarks/results/gym100k
+
+The protocol of `sweeps/gym300k.py` at 100k steps, so it tests the claim early in training only:
+Hopper, Walker2d, HalfCheetah and Ant v5; arms `sspg` (the default: alpha learned from 1.0 toward
+-|A| on H(s')), `sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting) and `sac`
+(as shipped); seeds 0-4 trained as one group per cell (12 cells), float32 (every CPU and GPU has
+it), one torch thread per cell, two cells at a time; deterministic evaluation (`tanh(mu)`, 10
+episodes) every 10k steps on a separate environment, training-episode returns in train.csv beside
+it. One table, one budget: 300k stays `sweeps/gym300k.py`'s, in its own folder.
+
+What it costs (an estimate until the first cell's `cell.json` measures it): a five-seed float32
+group trains about 140 seed-steps per second on both cores of the 2-core Xeon with the compiled
+update (`benchmarks/results/throughput_float32.txt`, Walker2d-v5) and the update alone runs at
+0.55x that on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a
+cell, 1.7 h for 500k seed-steps, about 1.8 h with its evaluations: two cells a session, the 12
+cells in about six sessions.
+"""
+
+from ml_collections import config_dict
+
+FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' temperature (main.py --alpha).
+
+
+def get_config():
+    sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
+    sweep.base = "configs/walker2d.py"  # Every Gym config is base.make with its env: the cells set theirs.
+    sweep.envs = ("gym:Hopper-v5", "gym:Walker2d-v5", "gym:HalfCheetah-v5", "gym:Ant-v5")
+    sweep.agents = ("sspg", "sspg-fixed", "sac")
+    sweep.arms = {"sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA}}
+    sweep.seeds = (0, 1, 2, 3, 4)
+    sweep.seeds_per_cell = 5
+    sweep.overrides = {
+        "num_steps": 100_000,
+        "eval_every": 10_000,
+        "eval_episodes": 10,
+        "checkpoint_every": 10_000,
+        "precision": "float32",
+    }
+    return sweep
