@@ -234,3 +234,22 @@ def test_a_single_run_on_a_groups_seed_folder_is_refused(tmp_path):
     with pytest.raises(ConfigError, match=f"{group / 'seed0'} is a seed's folder of the group trained in {group}"):
         train(smoke_config(tmp_path, num_steps=400, workdir=str(group / "seed0")))
     assert not (group / "seed0" / "checkpoints").exists()
+
+
+def test_metrics_deleted_under_a_run_stop_it_with_one_line(tmp_path):
+    import shutil
+
+    workdir = tmp_path / "run"
+    cmd = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
+    cmd += ["--config.num_steps=20000", "--config.checkpoint_every=200"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while not checkpoints.list_checkpoints(str(workdir / "checkpoints")) and time.time() < deadline:
+        time.sleep(0.2)
+    saved = checkpoints.list_checkpoints(str(workdir / "checkpoints"))
+    shutil.rmtree(workdir / "metrics")
+    _, err = proc.communicate(timeout=300)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, err
+    assert "metrics vanished while the run trained" in lines[0], lines[0]
+    assert checkpoints.list_checkpoints(str(workdir / "checkpoints"))[-1] in saved or len(saved) == 0

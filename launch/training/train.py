@@ -302,6 +302,7 @@ class _Trainer:
         # Before `_on_step` of the same step (the loop's order), so a checkpoint there follows this
         # row; the guard goes first, so a non-finite metric never reaches a row.
         self.guard.check_metrics(self.state.agent.metrics, result["total_steps"])
+        self._check_workdirs()  # A few stat calls an episode: no row is written into a deleted folder.
         k = result["seed"]
         metrics = {name: value[k] for name, value in self.state.agent.metrics.items()}
         self.logs[k]["train"].write(
@@ -326,6 +327,7 @@ class _Trainer:
             for env, rng in zip(envs, before):
                 env.set_rng_state(rng)
             return
+        self._check_workdirs()
         wall_time = self.state.clock.elapsed()
         self.last_eval = [evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
         for logs, row in zip(self.logs, self.last_eval):
@@ -339,6 +341,13 @@ class _Trainer:
                 raise WorkdirVanished(
                     f"{where} vanished while the run trained (deleted or moved?): its metrics and config are gone, "
                     f"so the run stops at step {self.state.loop.total_steps}. Start it again to rerun it."
+                )
+        for where in self.run.seed_workdirs:
+            if "csv" in self.cfg["loggers"] and not os.path.exists(os.path.join(where, "metrics", "eval.csv")):
+                raise WorkdirVanished(
+                    f"{where}/metrics vanished while the run trained (deleted or moved?): the rows since would go "
+                    f"nowhere, so the run stops at step {self.state.loop.total_steps}, no checkpoint written after it "
+                    "went. Put metrics/ back and rerun to resume, or delete the workdir to start over."
                 )
 
     def _save(self) -> None:
