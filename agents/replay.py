@@ -76,6 +76,14 @@ class ReplayBuffer:
         arrays = (self.obs, self.action, self.reward, self.discount, self.next_slot, self.valid)
         return sum(a.nbytes for a in arrays)
 
+    @staticmethod
+    def bytes_for(capacity: int, obs_dim: int, action_dim: int, num_seeds: int, filled: int | None = None) -> int:
+        """The memory the arrays will take with `filled` slots of each lane written (all, by default), before
+        any is made (a group's memory, checked at the door). `next_slot` is written whole at creation."""
+        filled = capacity if filled is None else min(filled, capacity)
+        per_slot = 4 * (obs_dim + action_dim) + 4 + 4 + 1  # obs, action, reward, discount, valid.
+        return num_seeds * (filled * per_slot + capacity * 8)
+
     def add_observation(self, observation: np.ndarray, lane: int = 0) -> int:
         """Writes one observation to `lane`'s next slot (evicting its oldest); returns the slot."""
         slot = self._cursor[lane]

@@ -253,3 +253,15 @@ def test_metrics_deleted_under_a_run_stop_it_with_one_line(tmp_path):
     assert proc.returncode == 2 and len(lines) == 1, err
     assert "metrics vanished while the run trained" in lines[0], lines[0]
     assert checkpoints.list_checkpoints(str(workdir / "checkpoints"))[-1] in saved or len(saved) == 0
+
+
+def test_a_group_too_large_for_the_machines_memory_is_refused_before_it_allocates(tmp_path):
+    with pytest.raises(ConfigError, match=r"num_seeds=1000 with agent.replay_size=1000000 needs about [\d.]+ GiB"):
+        train(smoke_config(tmp_path, num_steps=1_000_000, num_seeds=1000, **{"agent.replay_size": 1_000_000}))
+
+
+def test_the_replays_memory_estimate_is_what_it_allocates():
+    from agents.replay import ReplayBuffer
+
+    replay = ReplayBuffer(500, 7, 3, seeds=(0, 1, 2))
+    assert ReplayBuffer.bytes_for(500, 7, 3, 3) == replay.nbytes

@@ -134,6 +134,8 @@ def setup(config) -> Run:
             kwargs = {"action_repeat": cfg["action_repeat"], "time_limit": cfg["time_limit"]}
             for seed in cfg["seeds"]:
                 envs.append(environments.make(cfg["env"], seed=seed, **kwargs))
+                if len(envs) == 1:  # Its sizes tell whether the group fits, before the rest are built.
+                    _check_memory(cfg, envs[0])
                 eval_envs.append(environments.make(cfg["env"], seed=seed + EVAL_SEED_OFFSET, **kwargs))
         except ValueError as error:
             raise ConfigError(str(error)) from None
@@ -370,6 +372,38 @@ class _Trainer:
                 self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
                 continue
             self.logs[k].write_video(path, step)
+
+
+def _available_memory() -> int | None:
+    """Bytes the kernel says a new process could still take (MemAvailable), or None where it does not say."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _check_memory(cfg: dict[str, Any], env) -> None:
+    """Refuses a group whose replay would not fit in this machine's memory, before any of it is allocated.
+
+    Without this a large `num_seeds` (or `agent.replay_size`) trains until the kernel's OOM killer
+    takes the process, and whatever else was running beside it.
+    """
+    from agents.replay import ReplayBuffer
+
+    filled = cfg["num_steps"] + cfg["num_steps"] // 2 + 2  # Slots a run fills: its steps and episodes' last ones.
+    sizes = (env.observation_spec().shape[0], env.action_spec().shape[0])
+    need = ReplayBuffer.bytes_for(cfg["agent"]["replay_size"], *sizes, cfg["num_seeds"], filled=filled)
+    free = _available_memory()
+    if free is not None and need > 0.9 * free:
+        raise ConfigError(
+            f"num_seeds={cfg['num_seeds']} with agent.replay_size={cfg['agent']['replay_size']} needs about "
+            f"{need / 2**30:.1f} GiB of replay for {cfg['num_steps']} steps, more than the {free / 2**30:.1f} GiB "
+            "this machine has free: train fewer seeds per process (or lower agent.replay_size)."
+        )
 
 
 def _saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:
