@@ -122,3 +122,15 @@ def kill_at_checkpoint(cmd: list[str], workdir: str, step: int, timeout: float =
         time.sleep(0.01)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+
+
+def save_edited_checkpoint(state: dict, path) -> None:
+    """Writes a checkpoint's `state` edited by a test as a whole, consistent file: its checksums recomputed,
+    so what a test checks is the edit itself, not the damage a stale checksum would report."""
+    import torch
+
+    from launch.training import checkpoints
+
+    state = {k: v for k, v in state.items() if k != checkpoints.CHECKSUMS}
+    state[checkpoints.CHECKSUMS] = checkpoints.checksums(state)
+    torch.save(state, path)

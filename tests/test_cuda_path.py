@@ -15,7 +15,7 @@ from launch.training import checkpoints
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError, resolve_config
 from launch.training.train import train
-from tests.fakes import smoke_config
+from tests.fakes import save_edited_checkpoint, smoke_config
 
 
 def _fake_gpus(monkeypatch, count: int = 1, major: int = 8) -> None:
@@ -82,8 +82,7 @@ def test_a_run_saved_on_another_device_resumes_with_its_noise_reseeded_and_says_
     state = torch.load(path, weights_only=True)
     noise = state["agent"]["learner"]["noise"]
     state["agent"]["learner"]["noise"] = [torch.arange(16, dtype=torch.uint8) + k for k in range(len(noise))]
-    state[checkpoints.CHECKSUMS] = checkpoints.checksums({k: v for k, v in state.items() if k != "checksums"})
-    torch.save(state, path)
+    save_edited_checkpoint(state, path)
     capsys.readouterr()
     summary = train(smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200))
     assert summary["steps"] == 400

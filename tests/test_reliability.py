@@ -17,7 +17,7 @@ from configs import smoke
 from launch.training import checkpoints
 from launch.training.guard import NonFiniteError
 from launch.training.train import train
-from tests.fakes import smoke_config
+from tests.fakes import save_edited_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUN = os.path.join(ROOT, "launch", "run.py")
@@ -160,7 +160,7 @@ def test_render_refuses_a_fifo_and_a_checkpoint_whose_task_is_gone(smoke_ckpt, t
     config["env"] = "dmc:gone_domain-task"  # A custom task module deleted since.
     state["config"] = json.dumps(config)
     gone = tmp_path / "ckpt-100.pt"
-    torch.save(state, gone)
+    save_edited_checkpoint(state, gone)
     _one_line_error(_render("--ckpt", str(gone), "--out", str(tmp_path / "v.mp4")), "task cannot be made here")
 
 
@@ -177,7 +177,7 @@ def test_a_checkpoint_of_another_format_is_refused_in_one_line(smoke_ckpt, tmp_p
         state["format"] = checkpoints.FORMAT + 1
     workdir = tmp_path / "run"
     (workdir / "checkpoints").mkdir(parents=True)
-    torch.save(state, workdir / "checkpoints" / "ckpt-100.pt")
+    save_edited_checkpoint(state, workdir / "checkpoints" / "ckpt-100.pt")
     if tool == "render":
         done = _render("--ckpt", str(workdir), "--out", str(tmp_path / "v.mp4"))
     else:
@@ -189,7 +189,7 @@ def test_a_checkpoint_of_another_format_is_refused_in_one_line(smoke_ckpt, tmp_p
 
 def test_a_checkpoint_of_format_2_from_before_the_field_still_loads(smoke_ckpt):
     state = torch.load(os.path.join(smoke_ckpt, "checkpoints", "latest"), weights_only=True)
-    del state["format"]
+    del state["format"], state[checkpoints.CHECKSUMS]  # Written before either field existed.
     path = os.path.join(os.path.dirname(smoke_ckpt), "unversioned.pt")
     torch.save(state, path)
     assert checkpoints.load(path)["seed_index"] == 0

@@ -15,7 +15,7 @@ import pytest
 from launch.training import checkpoints
 from launch.training.resolve import ConfigError
 from launch.training.train import train
-from tests.fakes import fake_run, smoke_config
+from tests.fakes import fake_run, save_edited_checkpoint, smoke_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUN = os.path.join(ROOT, "launch", "run.py")
@@ -219,8 +219,7 @@ def test_rendering_a_checkpoint_whose_weights_do_not_fit_its_config_is_one_line(
     config = json.loads(state["config"])
     config["agent"]["hidden"] = [48, 48]  # The weights are 32 wide.
     state["config"] = json.dumps(config)
-    state[checkpoints.CHECKSUMS] = checkpoints.checksums({k: v for k, v in state.items() if k != "checksums"})
-    torch.save(state, path)
+    save_edited_checkpoint(state, path)
     done = _cli(RENDER, "--ckpt", path, "--out", str(tmp_path / "v.mp4"))
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert done.returncode == 2 and len(lines) == 1, done.stderr
