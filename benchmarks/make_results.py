@@ -318,7 +318,9 @@ def _dmc100k() -> list[str]:
     )
     protocol = (
         "The state-based DMC-100k protocol: `sweeps/dmc100k.py`, four arms with no per-task tuning, seeds 0-4 "
-        "trained as one group per cell in bfloat16: `sspg` (the default: alpha learned from 1.0 toward -|A| on "
+        "trained as one group per cell (the first 21 cells in bfloat16 on a Xeon with AMX; the cells still to run "
+        "pin float32, and each table's precision column says which a row ran in; `sac-float32`, SAC again in "
+        "float32 on cartpole-swingup, will measure what the precision alone does): `sspg` (the default: alpha learned from 1.0 toward -|A| on "
         "`H(.|s')`), `sspg-fixed` (alpha fixed at 0.2, the paper's and the authors' setting; these are the first "
         "round's `sspg` cells, run when the default was fixed, relabelled), `sac` (alpha learned from 1.0 toward "
         "-|A|, as shipped) and `sac-fixed` (SAC with alpha fixed at 0.2); and `sweeps/dmc100k_official.py` "
