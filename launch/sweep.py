@@ -125,7 +125,9 @@ def _start_ray(threads: int):
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     # Workers import the project by name: the same checkout must sit at this path on every node.
-    env = {"PYTHONPATH": root, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
+    # Workers import the project by name, and a user's own loggers or agents by the driver's PYTHONPATH.
+    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
+    env = {"PYTHONPATH": path, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
     kwargs = {"runtime_env": {"env_vars": {k: v for k, v in env.items() if v}}, "log_to_driver": False}
     if _ADDRESS.value:
         _probe(_ADDRESS.value)

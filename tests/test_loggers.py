@@ -27,6 +27,9 @@ RUN = os.path.join(ROOT, "launch", "run.py")
         (("tensorboard",), "loggers must include 'csv'"),
         (("csv", "csv"), "loggers holds duplicates"),
         ("csv", "loggers must be a tuple of names"),
+        (("csv", "no_such_pkg.mod:Logger"), "loggers: 'no_such_pkg.mod:Logger': module 'no_such_pkg.mod' cannot be"),
+        (("csv", "launch.loggers.csv:Nope"), "loggers: 'launch.loggers.csv:Nope': module 'launch.loggers.csv' has no"),
+        (("csv", "launch.loggers.csv:read_rows"), "loggers: 'launch.loggers.csv:read_rows' is not a Logger class"),
     ],
 )
 def test_bad_logger_names_are_refused_before_the_run(tmp_path, loggers, fragment):
@@ -131,3 +134,27 @@ def test_wandb_offline_runs_hold_the_csv_rows_the_config_and_the_videos_and_a_re
             assert value == pytest.approx(float(r[column]), rel=1e-5)
     videos = [row["_step"] for row in history if row.get("eval/video/_type") == "video-file"]
     assert videos == [200, 400]
+
+
+class _Refusing(__import__("launch.loggers.base", fromlist=["Logger"]).Logger):
+    """A logger whose service refuses it at start (as MLflow's file store in maintenance mode does)."""
+
+    def __init__(self, context):
+        raise RuntimeError("file store in maintenance mode\nmore detail")
+
+    def write(self, stream, row):
+        pass
+
+
+def test_a_logger_that_raises_as_it_starts_is_one_line_naming_it(tmp_path):
+    from launch.loggers.run_loggers import LoggerError
+    from launch.training.train import train
+
+    config = smoke_config(tmp_path, num_steps=100)
+    config.loggers = ("csv", "tests.test_loggers:_Refusing")
+    with pytest.raises(LoggerError) as caught:
+        train(config)
+    assert str(caught.value) == (
+        "logger 'tests.test_loggers:_Refusing' could not start: RuntimeError: file store in maintenance mode "
+        "(drop it from --config.loggers to train without it)"
+    )

@@ -225,16 +225,14 @@ def test_a_logger_added_from_outside_sees_every_step_once_across_a_kill(project_
     from tests.fakes import kill_at_checkpoint
 
     project = project_with_toy
-    (project / "launch" / "loggers" / "lines.py").write_text(LINES_LOGGER)
-    registry = project / "launch" / "loggers" / "run_loggers.py"
-    anchor = '    "jsonl": "launch.loggers.jsonl:JSONLines",\n'
-    text = registry.read_text()
-    assert anchor in text
-    registry.write_text(text.replace(anchor, anchor + '    "lines": "launch.loggers.lines:Lines",\n'))
+    # A package of the user's own, named by its import path: nothing under launch/ changes.
+    (project / "my_loggers").mkdir()
+    (project / "my_loggers" / "__init__.py").write_text("")
+    (project / "my_loggers" / "lines.py").write_text(LINES_LOGGER)
     workdir = str(tmp_path / "lines-run")
     flags = ["agent.name=toy", "env=dmc:slider-reach", "num_steps=600", "checkpoint_every=200", "eval_every=100"]
     flags += ["progress=False"]
-    flags += [f"workdir={workdir}", "loggers=('csv', 'lines')"]
+    flags += [f"workdir={workdir}", "loggers=('csv', 'my_loggers.lines:Lines')"]
     cmd = [sys.executable, "launch/run.py", "--config=configs/smoke.py", *(f"--config.{f}" for f in flags)]
     cwd = os.getcwd()
     os.chdir(project)

@@ -28,18 +28,46 @@ LOGGERS: dict[str, str] = {
 REQUIRED = ("csv",)  # Tables, plots, sweeps and resume read the CSV files.
 
 
+class LoggerError(ValueError):
+    """A logger that cannot be found or started; the message names it and the fix."""
+
+
 def logger_class(name: str) -> type[Logger]:
-    module, _, cls = LOGGERS[name].partition(":")
-    return getattr(importlib.import_module(module), cls)
+    """The class of a logger name: one of `LOGGERS`, or an import path `package.module:Class` of your own.
+
+    An import path is resolved wherever the run is (the driver and every sweep cell alike), so a
+    logger of your own needs no change under `launch/`.
+
+    Raises:
+      LoggerError: no such module or class, or not a `Logger`.
+    """
+    reference = LOGGERS.get(name, name)
+    module, _, cls = reference.partition(":")
+    if not cls:
+        raise LoggerError(
+            f"loggers: {name!r} is not a logger; the loggers are {', '.join(LOGGERS)}, or an import path "
+            "'package.module:Class' of your own"
+        )
+    try:
+        found = getattr(importlib.import_module(module), cls)
+    except ImportError as error:
+        raise LoggerError(f"loggers: {name!r}: module {module!r} cannot be imported ({error})") from None
+    except AttributeError:
+        raise LoggerError(f"loggers: {name!r}: module {module!r} has no {cls!r}") from None
+    if not (isinstance(found, type) and issubclass(found, Logger)):
+        raise LoggerError(f"loggers: {name!r} is not a Logger class (launch/loggers/base.py)")
+    return found
 
 
 def check_names(names: Sequence[str]) -> str | None:
     """What is wrong with `config.loggers`, in one line, or None."""
     if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):
         return f"loggers must be a tuple of names, e.g. ('csv', 'tensorboard'), got {names!r}"
-    unknown = [n for n in names if n not in LOGGERS]
-    if unknown:
-        return f"loggers: {unknown[0]!r} is not a logger; the loggers are {', '.join(LOGGERS)}"
+    for name in names:
+        try:
+            logger_class(name)
+        except LoggerError as error:
+            return str(error)
     missing = [n for n in REQUIRED if n not in names]
     if missing:
         return f"loggers must include {missing[0]!r} (tables, sweeps and resume read metrics/*.csv), got {tuple(names)}"
@@ -97,7 +125,16 @@ class RunLoggers:
         loggers: list[Logger] = []
         try:
             for name in names:
-                logger = logger_class(name)(context)
+                cls = logger_class(name)
+                try:
+                    logger = cls(context)
+                except Exception as error:  # noqa: BLE001 - a logger's own refusal, whatever it raises: one line.
+                    reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
+                    raise LoggerError(
+                        f"logger {name!r} could not start: {type(error).__name__}"
+                        + (f": {reason}" if reason else "")
+                        + " (drop it from --config.loggers to train without it)"
+                    ) from None
                 if not getattr(logger, "HANDLES_RESUME", False):
                     logger = SkipWritten(logger, os.path.join(context.workdir, "metrics", f".{name}.written"))
                 loggers.append(logger)

@@ -26,6 +26,7 @@ from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
 from launch.loggers import LogContext, RunLoggers
+from launch.loggers.run_loggers import LoggerError
 from launch.loggers.terminal import Progress, TerminalLogger
 from launch.training import checkpoints, resolve
 from launch.training.guard import FinitenessGuard, NonFiniteError
@@ -43,7 +44,7 @@ class WorkdirVanished(RuntimeError):
 
 
 # What a user can get wrong: each is reported as one `error:` line.
-USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError, WorkdirVanished)
+USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError, WorkdirVanished, LoggerError)
 
 
 @dataclasses.dataclass
