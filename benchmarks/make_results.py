@@ -600,8 +600,12 @@ def main() -> None:
         "### The same bars with the compiled update (the default since the float32 speed issue)",
         "SSPG's and SAC's runs above repeated with the update compiled as one graph (`agents/compiled.py`, "
         "`compile=True`, the default), float32, the three seeds as one group, one thread per group, on the Xeon "
-        "(Ice Lake). Regenerate: `bash benchmarks/run_learning_compiled.sh`. Logs: "
-        "`benchmarks/results/learn_compiled/`.",
+        "(Ice Lake). Every bar still holds: InvertedPendulum-v5 1000 from 6k (SSPG) and 8k (SAC) steps; "
+        "cartpole-swingup 801 ± 11 (SSPG) and 839 ± 28 (SAC) at 50k, first at the bar at 37.5k and 32.5k (the "
+        "eager float32 runs above: 737 and 793, first at 50k and 40k; the same seeds, but the compiled update "
+        "rounds differently, so the runs part after the first updates and their returns are two samples, not a "
+        "measure of the compiler). "
+        "Regenerate: `bash benchmarks/run_learning_compiled.sh`. Logs: `benchmarks/results/learn_compiled/`.",
     )
     td3_bar = ("dmc:cartpole-swingup", "td3", 700.0)
     parts += _learning(
