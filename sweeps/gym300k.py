@@ -25,24 +25,11 @@ cells' `cell.json` measure them). In all about 70 cell-hours, 35 hours of the ma
 a time.
 """
 
-from ml_collections import config_dict
-
-FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' temperature (main.py --alpha).
+from sweeps import gym100k
 
 
 def get_config():
-    sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
-    sweep.base = "configs/walker2d.py"  # Every Gym config is base.make with its env: the cells set theirs.
-    sweep.envs = ("gym:Hopper-v5", "gym:Walker2d-v5", "gym:HalfCheetah-v5", "gym:Ant-v5")
-    sweep.agents = ("sspg", "sspg-fixed", "sac")
-    sweep.arms = {"sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA}}
-    sweep.seeds = (0, 1, 2, 3, 4)
+    sweep = gym100k.get_config()  # Its tasks, arms, seeds, evaluation and precision: one protocol, two budgets.
     sweep.seeds_per_cell = 2
-    sweep.overrides = {
-        "num_steps": 300_000,
-        "eval_every": 10_000,
-        "eval_episodes": 10,
-        "checkpoint_every": 10_000,
-        "precision": "float32",  # Every CPU and GPU has it; bfloat16 would refuse a machine without.
-    }
+    sweep.overrides.num_steps = 300_000
     return sweep
