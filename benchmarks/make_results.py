@@ -45,8 +45,8 @@ SECTIONS = [
         "`:graph` is the default update (`agents/compiled.py`): 1.60x the eager update for one seed, on one "
         "thread; five seeds as one group, compiled, 1.63x one eager seed per seed-update, so about one compiled "
         "seed's rate: on one thread the group no longer buys update speed. `:cpp` (inductor's C++ wrapper, which "
-        "removes the Python between kernels) measured the same as the default within the interval and took "
-        "about 8x as long to compile in a scratch comparison, so it is not used. Kept: the compiled graph. Its "
+        "removes the Python between kernels) measured the same as the default within the interval, so it is "
+        "not used. Kept: the compiled graph. Its "
         "arithmetic is the eager update's (`tests/test_compiled.py`: the same noise, the first update equal to "
         "float32 rounding, 300 updates of every learner within 1% in losses and 5% of the weights' movement).",
     ),
