@@ -4,7 +4,7 @@ The update is the learner's own `update(batch)`, unchanged: `torch.compile` trac
 whole (`fullgraph`), backward passes included (dynamo's `trace_autograd_ops`), and
 inductor fuses the elementwise work around the matmuls into a few kernels, which on a
 CPU is most of what an update of these small networks costs beyond its matmuls
-(`benchmarks/update_speed.py`, `:eager` against the default, gives the ratio).
+(`benchmarks/update_speed.py`, `:graph` against the eager update, gives the ratio).
 
 What the graph cannot do is call a `torch.Generator`, so each update's noise is drawn
 before it runs, from the same generators in the same order as the eager update draws it
@@ -48,11 +48,11 @@ class CompiledUpdate:
         if self._draws is None:
             self._draws = self._read_draws(batch)
         tape = learner.noise.draw(self._draws, learner.device)
-        if self.failed is not None:
-            return self._eager(batch, tape)
         if self._compiled is None:
             self._compiled = torch.compile(_own_code(self._replayed), fullgraph=True, options=self.options)
         try:
+            if self.failed is not None:
+                return self._replayed(batch, tape)
             with torch._dynamo.config.patch(trace_autograd_ops=True):
                 return self._compiled(batch, tape)
         except Exception as error:  # noqa: BLE001 (any compiler failure: the eager update is the same math)
@@ -65,21 +65,14 @@ class CompiledUpdate:
                 file=sys.stderr,
                 flush=True,
             )
-            return self._eager(batch, tape)
+            return self._replayed(batch, tape)
         finally:
             learner.noise.stop_replaying()
 
     def _replayed(self, batch: Batch, tape: list[torch.Tensor]) -> dict[str, torch.Tensor]:
-        """What the graph is traced from: the update, its noise served from `tape`."""
+        """What the graph is traced from (and the eager fallback): the update, its noise served from `tape`."""
         self.learner.noise.replaying(tape)
         return self.learner.update(batch)
-
-    def _eager(self, batch: Batch, tape: list[torch.Tensor]) -> dict[str, torch.Tensor]:
-        self.learner.noise.replaying(tape)
-        try:
-            return self.learner.update(batch)
-        finally:
-            self.learner.noise.stop_replaying()
 
     def _read_draws(self, batch: Batch) -> list[tuple[tuple[int, ...], torch.dtype]]:
         """The shapes of one update's draws, from an eager update whose effects are then undone."""

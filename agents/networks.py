@@ -16,7 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agents.noise import SeedNoise
+from agents.noise import SeedNoise, draw_normal
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # The clamp of the authors' code (and pytorch-soft-actor-critic).
 TANH_LOG_STD_MIN = -5.0  # The tanh bound's floor, as pytorch_sac's [-5, 2]: log-std starts near -1.5.
@@ -203,10 +203,7 @@ def seeded_normal(shape: Sequence[int], generators: Sequence[torch.Generator] | 
         return torch.randn(shape, dtype=like.dtype, device=like.device)
     if isinstance(generators, SeedNoise):  # The learner's: it may be replaying a compiled update's draws.
         return generators.normal(shape, like)
-    eps = torch.empty(shape, dtype=like.dtype, device=like.device)
-    for k, generator in enumerate(generators):
-        eps[k].normal_(generator=generator)
-    return eps
+    return draw_normal(generators, shape, like.dtype, like.device)
 
 
 class DeterministicPolicy(nn.Module):

@@ -29,7 +29,7 @@ class SeedNoise(list):
             return self._tape.pop(0)
         if self._shapes is not None:
             self._shapes.append((tuple(shape), like.dtype))
-        return _draw(self, tuple(shape), like.dtype, like.device)
+        return draw_normal(self, tuple(shape), like.dtype, like.device)
 
     def record(self) -> None:
         """Starts noting the shape of every draw (`recorded()` returns them)."""
@@ -42,7 +42,7 @@ class SeedNoise(list):
 
     def draw(self, shapes: Sequence[tuple[tuple[int, ...], torch.dtype]], device: torch.device) -> list[torch.Tensor]:
         """The draws of `shapes`, in order, exactly as `normal` would have made them one by one."""
-        return [_draw(self, shape, dtype, device) for shape, dtype in shapes]
+        return [draw_normal(self, shape, dtype, device) for shape, dtype in shapes]
 
     def replaying(self, tape: list[torch.Tensor]) -> None:
         """Serves `tape`'s draws, in order, to the next calls of `normal` (a compiled update's noise)."""
@@ -53,7 +53,8 @@ class SeedNoise(list):
         self._tape = None
 
 
-def _draw(generators: Sequence[torch.Generator], shape, dtype, device) -> torch.Tensor:
+def draw_normal(generators: Sequence[torch.Generator], shape, dtype, device) -> torch.Tensor:
+    """Standard normal noise of `shape` `[K, ...]`, slice k from `generators[k]`."""
     eps = torch.empty(shape, dtype=dtype, device=device)
     for k, generator in enumerate(generators):
         eps[k].normal_(generator=generator)

@@ -114,8 +114,8 @@ def make(env: str, name: str, variant: str = registry.DEFAULT, num_steps: int = 
     config.video_size = (240, 320)  # (height, width) of training videos.
     config.device = "cpu"
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
-    # The update as one compiled graph (agents/compiled.py): about 1.4-1.9x the eager update's speed on a
-    # CPU, after a compile of 10-40 s at the first update; False runs it eagerly (the same math).
+    # The update as one compiled graph (agents/compiled.py): 1.6x the eager update's speed on a 2-core CPU
+    # (benchmarks/results/update_speed_graph.txt), after a compile at the first update; False runs it eagerly.
     config.compile = True
     config.progress = True  # A progress bar when stderr is a terminal.
     # Where each seed's rows go: names of launch/loggers/run_loggers.py:LOGGERS ("csv" always among them).

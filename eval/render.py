@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
 
     env = None
     try:
-        # mmap: only the policy's bytes are read, not the replay buffer's.
+        # mmap: the replay buffer is not copied into memory (its bytes are read once, for the checksums).
         state = checkpoints.load(args.ckpt, map_location="cpu", mmap=True)
         config, path = checkpoints.saved_config(state), state["path"]
         seeds, index = config.get("seeds") or [config["seed"]], state["seed_index"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import pathlib
 
 import dm_env
@@ -134,3 +135,21 @@ def save_edited_checkpoint(state: dict, path) -> None:
     state = {k: v for k, v in state.items() if k != checkpoints.CHECKSUMS}
     state[checkpoints.CHECKSUMS] = checkpoints.checksums(state)
     torch.save(state, path)
+
+
+def smoke_run_with_a_checkpoint(root: str, workdir):
+    """A long smoke run of `launch/run.py` in `workdir`, returned running once its first checkpoint exists."""
+    import subprocess
+    import sys
+    import time
+
+    from launch.training import checkpoints
+
+    cmd = [sys.executable, os.path.join(root, "launch", "run.py"), "--config=configs/smoke.py"]
+    cmd += [f"--config.workdir={workdir}", "--config.progress=False"]
+    cmd += ["--config.num_steps=20000", "--config.checkpoint_every=200"]
+    proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while not checkpoints.list_checkpoints(os.path.join(str(workdir), "checkpoints")) and time.time() < deadline:
+        time.sleep(0.2)
+    return proc

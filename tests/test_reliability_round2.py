@@ -22,7 +22,7 @@ from launch.training.guard import NonFiniteError
 from launch.training.resolve import ConfigError
 from launch.training.train import EVAL_SEED_OFFSET, train
 from launch.training.workdir_lock import WorkdirLock
-from tests.fakes import fake_run, smoke_config
+from tests.fakes import fake_run, smoke_config, smoke_run_with_a_checkpoint
 from tests.test_sweep import _sweep_file
 
 # Sweeps start a local Ray each: these files run on one test worker, never two Rays at once.
@@ -176,12 +176,7 @@ def test_a_sac_workdir_resumed_as_sspg_names_the_agent_first(tmp_path):
 
 def test_a_workdir_deleted_under_a_run_stops_it_with_one_line(tmp_path):
     workdir = tmp_path / "run"
-    cmd = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
-    cmd += ["--config.num_steps=20000", "--config.checkpoint_every=200"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while not checkpoints.list_checkpoints(str(workdir / "checkpoints")) and time.time() < deadline:
-        time.sleep(0.2)
+    proc = smoke_run_with_a_checkpoint(ROOT, workdir)
     shutil.rmtree(workdir)
     _, err = proc.communicate(timeout=300)
     lines = [line for line in err.splitlines() if line.strip()]

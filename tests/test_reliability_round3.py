@@ -15,7 +15,7 @@ import pytest
 from launch.training import checkpoints
 from launch.training.resolve import ConfigError
 from launch.training.train import train
-from tests.fakes import fake_run, save_edited_checkpoint, smoke_config
+from tests.fakes import fake_run, save_edited_checkpoint, smoke_config, smoke_run_with_a_checkpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUN = os.path.join(ROOT, "launch", "run.py")
@@ -239,12 +239,7 @@ def test_metrics_deleted_under_a_run_stop_it_with_one_line(tmp_path):
     import shutil
 
     workdir = tmp_path / "run"
-    cmd = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
-    cmd += ["--config.num_steps=20000", "--config.checkpoint_every=200"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while not checkpoints.list_checkpoints(str(workdir / "checkpoints")) and time.time() < deadline:
-        time.sleep(0.2)
+    proc = smoke_run_with_a_checkpoint(ROOT, workdir)
     saved = checkpoints.list_checkpoints(str(workdir / "checkpoints"))
     shutil.rmtree(workdir / "metrics")
     _, err = proc.communicate(timeout=300)

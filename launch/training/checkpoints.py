@@ -189,8 +189,8 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
         in a group's (`state["seed_index"]` is then that seed's index; 0 for a single run;
         None for a group's checkpoint named directly).
       map_location: where tensors go.
-      mmap: map the file instead of reading it (only what is used is read: a policy,
-        not the replay).
+      mmap: map the file instead of reading it into memory (no copy of the replay is made;
+        its bytes are still read once, by the checksum check).
 
     Raises:
       CheckpointError: the file is missing, truncated, holds objects other than tensors
