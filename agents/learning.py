@@ -80,9 +80,7 @@ class OffPolicyLearner(Learner, abc.ABC):
         self.critic = self.critic.to(self.device)
         # Each seed's sampling noise from its own generator, seeded from its own stream; the
         # policy draws from them, so seeds stay independent whatever the group.
-        self.noise = SeedNoise(
-            torch.Generator(self.device).manual_seed(int(torch.randint(2**62, (), generator=g))) for g in generators
-        )
+        self.noise = SeedNoise.derived_from(generators, self.device)
         self.policy.noise = self.noise
         self.actor_optimizer = LeanAdam(self.policy.parameters(), config.actor_lr, self.device)
         self.critic_optimizer = LeanAdam(self.critic.parameters(), config.critic_lr, self.device)

@@ -23,6 +23,11 @@ class SeedNoise(list):
         self._tape: list[torch.Tensor] | None = None  # Draws to serve, in order (a compiled update's).
         self._shapes: list[tuple[tuple[int, ...], torch.dtype]] | None = None  # What was drawn, when recording.
 
+    @classmethod
+    def derived_from(cls, generators: Sequence[torch.Generator], device: torch.device) -> SeedNoise:
+        """A generator on `device` per seed, seeded from that seed's own (host) generator's stream."""
+        return cls(derive_generators(generators, device))
+
     def normal(self, shape: Sequence[int], like: torch.Tensor) -> torch.Tensor:
         """Standard normal noise of `shape` (`[K, ...]`) with `like`'s dtype and device."""
         if self._tape is not None:
@@ -51,6 +56,11 @@ class SeedNoise(list):
     def stop_replaying(self) -> None:
         """Draws from the generators again."""
         self._tape = None
+
+
+def derive_generators(generators: Sequence[torch.Generator], device: torch.device) -> list[torch.Generator]:
+    """One generator on `device` per generator of `generators`, seeded from the next draw of its stream."""
+    return [torch.Generator(device).manual_seed(int(torch.randint(2**62, (), generator=g))) for g in generators]
 
 
 def draw_normal(generators: Sequence[torch.Generator], shape, dtype, device) -> torch.Tensor:

@@ -13,7 +13,8 @@ from collections.abc import Iterable
 
 import torch
 
-_FUSED_DEVICES = ("cpu", "cuda")
+# "meta" runs the GPU's path in the device-placement test (`tests/test_device_placement.py`).
+_FUSED_DEVICES = ("cpu", "cuda", "meta")
 
 
 class LeanAdam(torch.optim.Adam):

@@ -53,6 +53,8 @@ class ReplayBuffer:
         self.capacity = capacity
         self.num_seeds = k
         self.device = torch.device(device)
+        # A copy to a GPU runs beside the host only from pinned memory (`non_blocking` does nothing without it).
+        self.pins = self.device.type == "cuda"
         self.obs = np.zeros((k, capacity, obs_dim), np.float32)
         self.action = np.zeros((k, capacity, action_dim), np.float32)
         self.reward = np.zeros((k, capacity), np.float32)
@@ -132,7 +134,18 @@ class ReplayBuffer:
         nxt = self.next_slot[lanes, idx]
         arrays = (self.obs[lanes, idx], self.action[lanes, idx], self.reward[lanes, idx], self.discount[lanes, idx])
         arrays += (self.obs[lanes, nxt],)
-        return Batch(*(torch.from_numpy(a).to(self.device, non_blocking=True) for a in arrays))
+        return Batch(*(self._to_device(a) for a in arrays))
+
+    def _to_device(self, array: np.ndarray) -> torch.Tensor:
+        """`array` on the device: on a GPU through pinned memory, so the copy overlaps the host's work.
+
+        Pinned buffers come from torch's caching host allocator, which reuses one only after the
+        copy out of it has finished, so a buffer is never overwritten while a copy reads it.
+        """
+        host = torch.from_numpy(array)
+        if self.pins:
+            host = host.pin_memory()
+        return host.to(self.device, non_blocking=True)
 
     def state_dict(self) -> dict:
         """Contents and counters, as tensors and plain values (safe to save and load)."""

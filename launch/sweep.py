@@ -31,7 +31,9 @@ _DIR = flags.DEFINE_string("dir", None, "Where the cells' workdirs go: <dir>/<en
 _ADDRESS = flags.DEFINE_string("ray_address", "", "Empty: a local Ray; 'auto' or 'ray://host:port': a cluster.")
 _CONCURRENT = flags.DEFINE_integer("max_concurrent", 0, "Cells at a time; 0: what the CPUs hold at threads each.")
 _RETRIES = flags.DEFINE_integer("max_retries", 2, "Retries of a failing cell before it is reported.")
-_GPUS = flags.DEFINE_float("gpus_per_cell", 0.0, "GPUs each cell asks Ray for (with --config device=cuda).")
+_GPUS = flags.DEFINE_float(
+    "gpus_per_cell", 0.0, "GPUs each cell asks Ray for: > 0 with device='cuda' in the sweep's overrides, 0 on CPUs."
+)
 flags.mark_flags_as_required(["sweep", "dir"])
 
 
@@ -63,6 +65,7 @@ def main(argv) -> int:
     try:
         grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
         cells = grid.expand(_SWEEP.value, directory)
+        grid.check_devices(cells, _GPUS.value)
         grid.claim(directory, _SWEEP.value)
         # One driver per --dir: a second one would start every cell again beside the first's.
         lock = WorkdirLock(

@@ -7,10 +7,13 @@ from __future__ import annotations
 
 import types
 
+import numpy as np
 import pytest
 import torch
 
 from agents import precision
+from agents.replay import ReplayBuffer
+from launch.sweeping import grid
 from launch.training import checkpoints
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError, resolve_config
@@ -88,3 +91,66 @@ def test_a_run_saved_on_another_device_resumes_with_its_noise_reseeded_and_says_
     assert summary["steps"] == 400
     out = capsys.readouterr().out
     assert "a run saved on another device: its noise generators were re-seeded" in out, out
+
+
+def _cell(device: str) -> grid.Cell:
+    return grid.Cell("dmc:cartpole-swingup", "sac", (0,), "unused", {"device": device})
+
+
+@pytest.mark.parametrize(
+    "device,gpus,fragment",
+    [
+        ("cuda", 0.0, "but --gpus_per_cell is 0, so Ray would start every cell on GPU 0 at once"),
+        ("cuda:0", 0.0, "but --gpus_per_cell is 0"),
+        ("cuda:1", 1.0, "Ray gives each cell its GPU as cuda:0"),
+        ("cpu", 0.5, "--gpus_per_cell=0.5 would hold a GPU idle"),
+        ("cuda", 1.0, None),
+        ("cuda", 0.5, None),
+        ("cpu", 0.0, None),
+    ],
+)
+def test_a_sweeps_device_and_its_gpu_request_must_agree(device, gpus, fragment):
+    if fragment is None:
+        grid.check_devices([_cell(device)], gpus)
+        return
+    with pytest.raises(grid.SweepError) as caught:
+        grid.check_devices([_cell("cuda" if gpus else "cpu"), _cell(device)], gpus)  # The second cell is refused.
+    assert fragment in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_a_gpu_sweep_without_gpus_per_cell_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    from absl import flags
+
+    from launch import sweep
+
+    _fake_gpus(monkeypatch)
+    path = tmp_path / "sweep.py"
+    path.write_text(
+        "from ml_collections import config_dict\n\n\ndef get_config():\n    return config_dict.ConfigDict("
+        "{'base': 'configs/smoke.py', 'envs': ['dmc:cartpole-swingup'], 'agents': ['sac'], 'seeds': [0], "
+        "'overrides': {'device': 'cuda'}})\n"
+    )
+    flags.FLAGS(["sweep.py", f"--sweep={path}", f"--dir={tmp_path / 'out'}"])
+    try:
+        code = sweep.main(["sweep.py"])
+    finally:
+        flags.FLAGS.unparse_flags()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--gpus_per_cell is 0" in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_gpu_replay_copies_its_batches_from_pinned_memory(monkeypatch):
+    """`non_blocking` overlaps a copy to the GPU only from pinned memory; a CPU replay pins nothing."""
+    assert ReplayBuffer(8, 3, 1, device="cuda").pins and not ReplayBuffer(8, 3, 1, device="cpu").pins
+    replay = ReplayBuffer(8, 3, 1, seeds=(0, 1), device="cpu")
+    for lane in range(2):
+        first = replay.add_observation(np.ones(3, np.float32), lane)
+        replay.add_transition(first, np.zeros(1), 1.0, 0.99, replay.add_observation(np.ones(3, np.float32), lane), lane)
+    pinned = []
+    monkeypatch.setattr(torch.Tensor, "pin_memory", lambda t: pinned.append(t.shape) or t)
+    replay.sample(4)
+    assert pinned == []
+    replay.pins = True  # As on a GPU, whose copy this CPU build of torch cannot make.
+    batch = replay.sample(4)
+    assert pinned == [field.shape for field in batch] and len(pinned) == 5

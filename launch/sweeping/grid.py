@@ -266,6 +266,31 @@ def check_existing(cells: list[Cell]) -> None:
             )
 
 
+def check_devices(cells: list[Cell], gpus_per_cell: float) -> None:
+    """Refuses cells whose device does not match the GPUs they ask Ray for, naming the fix.
+
+    Ray hides a GPU only from a task that asks for one: cells on `cuda` asking for none all
+    start on GPU 0 at once, and a cell that asks for one sees its GPU as `cuda:0`.
+    """
+    for cell in cells:
+        device = str(cell.config.get("device") or "cpu")
+        if device.startswith("cuda") and gpus_per_cell == 0:
+            raise SweepError(
+                f"cell {cell.name} trains on device={device!r} but --gpus_per_cell is 0, so Ray would start "
+                "every cell on GPU 0 at once: pass --gpus_per_cell=1 (a GPU a cell) or 0.5 (two cells a GPU)."
+            )
+        if device.startswith("cuda:") and device != "cuda:0":
+            raise SweepError(
+                f"cell {cell.name} trains on device={device!r}, but Ray gives each cell its GPU as cuda:0: "
+                "set device='cuda' and let --gpus_per_cell place the cells."
+            )
+        if device == "cpu" and gpus_per_cell > 0:
+            raise SweepError(
+                f"cell {cell.name} trains on the CPU but --gpus_per_cell={gpus_per_cell:g} would hold a GPU idle: "
+                "add device='cuda' to the sweep's overrides, or drop --gpus_per_cell."
+            )
+
+
 def _check(config: dict[str, Any], scratch_workdir: str, where: str) -> None:
     try:
         resolve_config({**config, "workdir": scratch_workdir})
