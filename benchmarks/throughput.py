@@ -44,6 +44,7 @@ import agents  # noqa: E402
 import environments  # noqa: E402
 from agents import precision as precisions  # noqa: E402
 from agents.compiled import clone_state  # noqa: E402
+from benchmarks.timing import elapsed, synchronize  # noqa: E402
 
 
 def _ours(name: str, agent_config: dict, warmup: int, device: str, num_seeds=1, precision="float32", compile=True):
@@ -73,17 +74,18 @@ def update_flops(learner) -> int:
     return counter.get_total_flops()
 
 
-def matmul_rates(threads: int, size: int = 256, seconds: float = 1.0) -> dict[str, float]:
-    """GFLOP/s of `torch.mm` on `size`-square matrices, float32 and bfloat16."""
+def matmul_rates(threads: int, size: int = 256, seconds: float = 1.0, device: str = "cpu") -> dict[str, float]:
+    """GFLOP/s of `torch.mm` on `size`-square matrices, float32 and bfloat16, on `device`."""
     rates = {}
     for dtype in (torch.float32, torch.bfloat16):
-        a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
+        a, b = (torch.randn(size, size, dtype=dtype, device=device) for _ in range(2))
         for _ in range(20):
             torch.mm(a, b)
         n, start = 0, time.perf_counter()
         while time.perf_counter() - start < seconds:
             for _ in range(50):
                 torch.mm(a, b)
+            synchronize(device)  # A GPU's products are queued: count those it has run.
             n += 50
         rates[str(dtype).split(".")[-1]] = 2 * size**3 * n / (time.perf_counter() - start) / 1e9
     return rates
@@ -172,10 +174,9 @@ def main() -> None:
     total = args.chunk * args.rounds
     print(f"torch {torch.__version__}, {args.threads} threads, device {args.device}, ", end="")
     print(f"{args.rounds} rounds of {args.chunk} timed steps per contender")
-    cpu = args.device == "cpu"
-    if cpu:  # At the start; the fractions below use the rate measured in each task's rounds.
-        rates = matmul_rates(args.threads)
-        print("torch.mm 256x256x256: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items()))
+    # At the start; the fractions below use the rate measured in each task's rounds.
+    rates = matmul_rates(args.threads, device=args.device)
+    print("torch.mm 256x256x256: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items()))
     print(
         f"{'task':<20}{'contender':<20}{'seed-steps/s':>13}"
         + "".join(f"{'x ' + b:>14}   95% interval" for b in BASES)
@@ -204,14 +205,13 @@ def main() -> None:
         seconds: dict[str, list[float]] = {k: [] for k in keys}
         mm: dict[str, list[float]] = {}
         for r in range(args.rounds):
-            if cpu:  # The machine's speed drifts: the matmul rate is sampled in every round as well.
-                for dtype, rate in matmul_rates(args.threads, seconds=0.2).items():
-                    mm.setdefault(dtype, []).append(rate)
+            # The machine's speed drifts: the matmul rate is sampled in every round as well.
+            for dtype, rate in matmul_rates(args.threads, seconds=0.2, device=args.device).items():
+                mm.setdefault(dtype, []).append(rate)
             for key in keys[r % len(keys) :] + keys[: r % len(keys)]:
-                start = time.perf_counter()
-                measured = contenders[key](args.chunk)
-                # The sbx worker measures its own chunk (no pipe in it); ours are timed here.
-                seconds[key].append(measured if isinstance(measured, float) else time.perf_counter() - start)
+                took, measured = elapsed(args.device, contenders[key], args.chunk)
+                # The sbx worker measures its own chunk (no pipe in it); ours are timed here, the device waited for.
+                seconds[key].append(measured if isinstance(measured, float) else took)
         for key in keys:
             k = seeds_of.get(key, 1)
             rate = k * total / sum(seconds[key])

@@ -1,11 +1,13 @@
 """The learner's update alone, per seed group and precision: seed-updates per second, paired rounds.
 
     python benchmarks/update_speed.py [--groups 1:float32 5:bfloat16] [--agent sspg]
-        [--env gym:Walker2d-v5] [--threads 1] [--updates 50] [--rounds 12] [--profile]
+        [--env gym:Walker2d-v5] [--threads 1] [--updates 50] [--rounds 12] [--device cpu] [--profile]
 
-A contender is `K:precision`, optionally with variants: `:graph` (the whole update as
+A contender is `K:precision`, optionally with variants and `@device` (`--device` unless
+given: `1:float32:graph@cpu` times the CPU in the same rounds as a GPU): `:graph` (the whole update as
 one compiled graph, `agents/compiled.py`: what runs train with unless `compile=False`),
-`:cpp` (that graph with inductor's C++ wrapper, `cpp_wrapper`), `:compiled` (only the
+`:cpp` (that graph with inductor's C++ wrapper, `cpp_wrapper`), `:cudagraphs` (that graph
+replayed as a CUDA graph, on a GPU), `:compiled` (only the
 networks' forwards under `torch.compile`, an earlier lever), `:dotproduct` (the critics' one-unit output layer as
 the dot product it was before, which under bfloat16 autocast runs in float32).
 
@@ -14,7 +16,8 @@ Each contender `K:precision` is one learner of K seeds (the agent's defaults, ba
 turns, `--updates` timed updates each, for `--rounds` rounds. The figure is the median
 over rounds of each round's paired ratio against the first contender, in seed-updates
 per second (K updates of one seed each per learner step), with a 95% bootstrap interval
-of that median. `--profile` prints, for each contender, the operators by self CPU time.
+of that median; on a GPU each timing waits for the device (`benchmarks/timing.py`).
+`--profile` prints, for each contender, the operators by self time.
 The update is what an environment step costs beyond acting and the simulator
 (`benchmarks/seed_group_profile.py` gives the split); `benchmarks/throughput.py` times
 the whole step.
@@ -26,7 +29,6 @@ import argparse
 import os
 import statistics
 import sys
-import time
 
 import numpy as np
 import torch
@@ -35,9 +37,12 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import agents  # noqa: E402
 import environments  # noqa: E402
 from agents import precision as precisions  # noqa: E402
+from benchmarks.timing import elapsed  # noqa: E402
 
 
-def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int, compile: bool = False):
+def build(
+    agent: str, env_name: str, num_seeds: int, precision: str, warmup: int, compile: bool = False, device: str = "cpu"
+):
     """A learner of `num_seeds` seeds with `warmup` random transitions per replay lane."""
     envs = [environments.make(env_name, seed=s) for s in range(num_seeds)]
     built = agents.make_agent(
@@ -46,6 +51,7 @@ def build(agent: str, env_name: str, num_seeds: int, precision: str, warmup: int
         seeds=tuple(range(num_seeds)),
         precision=precision,
         compile=compile,
+        device=device,
     )
     agents.EnvironmentLoop(envs, built, should_update=False).run(num_steps=warmup)
     return built.learner
@@ -64,6 +70,12 @@ def dot_product_output(net: torch.nn.Module) -> None:
     net.forward = forward
 
 
+def steps(learner, updates: int) -> None:
+    """`updates` updates of `learner`."""
+    for _ in range(updates):
+        learner.step()
+
+
 def median_interval(ratios: list[float], resamples: int = 10_000) -> tuple[float, float]:
     """A 95% bootstrap interval of the median of `ratios` (resampling rounds)."""
     rng = np.random.default_rng(0)
@@ -78,7 +90,7 @@ def main() -> None:
         "--groups",
         nargs="+",
         default=["1:float32", "1:float32:graph"],
-        help="K:precision[:graph|:cpp|:compiled][:dotproduct]",
+        help="K:precision[:graph|:cpp|:cudagraphs|:compiled][:dotproduct][@device]",
     )
     parser.add_argument("--agent", default="sspg")
     parser.add_argument("--env", default="gym:Walker2d-v5")
@@ -86,21 +98,29 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=2000)
     parser.add_argument("--updates", type=int, default=50, help="timed updates per contender per round")
     parser.add_argument("--rounds", type=int, default=12)
+    parser.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N")
     parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     contenders = {}
+    devices = {}
     for group in args.groups:
-        k, precision, *variant = group.split(":")
-        if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device("cpu")):
-            print(f"{group}: no bfloat16 matmuls on this cpu: not timed")  # It would be refused (agents/precision.py).
+        spec, _, device = group.partition("@")
+        device = device or args.device
+        k, precision, *variant = spec.split(":")
+        if precision == "bfloat16" and not precisions.bfloat16_supported(torch.device(device)):
+            print(
+                f"{group}: no bfloat16 matmuls on this {device}: not timed"
+            )  # It would be refused (agents/precision.py).
             continue
-        learner = build(
-            args.agent, args.env, int(k), precision, args.warmup, compile=bool({"graph", "cpp"} & set(variant))
-        )
+        graph = bool({"graph", "cpp", "cudagraphs"} & set(variant))
+        learner = build(args.agent, args.env, int(k), precision, args.warmup, compile=graph, device=device)
+        devices[group] = device
         if "cpp" in variant:
             learner.compiled.options = {"cpp_wrapper": True}
+        if "cudagraphs" in variant:
+            learner.compiled.options = {"triton.cudagraphs": True}
         if "dotproduct" in variant:  # The critics' output layer before bfloat16 used a bmm for it.
             for critic in (learner.critic, learner.target_critic):
                 dot_product_output(critic.net)
@@ -116,27 +136,26 @@ def main() -> None:
     for r in range(args.rounds):
         for name in names[r % len(names) :] + names[: r % len(names)]:  # The order rotates.
             k, learner = contenders[name]
-            start = time.perf_counter()
-            for _ in range(args.updates):
-                learner.step()
-            rates[name].append(k * args.updates / (time.perf_counter() - start))
+            seconds, _ = elapsed(devices[name], steps, learner, args.updates)
+            rates[name].append(k * args.updates / seconds)
     base = names[0]
     print(
-        f"torch {torch.__version__}, {args.threads} threads, {args.agent} on {args.env}, "
+        f"torch {torch.__version__}, {args.device}, {args.threads} threads, {args.agent} on {args.env}, "
         f"{args.rounds} rounds of {args.updates} updates per contender"
     )
-    print(f"{'contender':<14} {'ms/update':>10} {'seed-updates/s':>15} {'x ' + base:>12} {'95% interval':>14}")
+    print(f"{'contender':<22} {'ms/update':>10} {'seed-updates/s':>15} {'x ' + base:>12} {'95% interval':>14}")
     for name in names:
         k = contenders[name][0]
         ratios = [a / b for a, b in zip(rates[name], rates[base])]
         lo, hi = median_interval(ratios)
         rate = statistics.median(rates[name])
-        print(f"{name:<14} {k / rate * 1e3:10.2f} {rate:15.1f} {statistics.median(ratios):11.2f}x {lo:6.2f}-{hi:.2f}")
+        print(f"{name:<22} {k / rate * 1e3:10.2f} {rate:15.1f} {statistics.median(ratios):11.2f}x {lo:6.2f}-{hi:.2f}")
     if args.profile:
         from torch.profiler import ProfilerActivity, profile
 
+        activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if args.device.startswith("cuda") else [])
         for name, (_, learner) in contenders.items():
-            with profile(activities=[ProfilerActivity.CPU]) as prof:
+            with profile(activities=activities) as prof:
                 for _ in range(args.updates):
                     learner.step()
             print(f"\n{name}, {args.updates} updates")

@@ -5,6 +5,9 @@ No GPU is needed: where the code asks torch about CUDA, torch's answers are fake
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import types
 
 import numpy as np
@@ -13,12 +16,15 @@ import torch
 
 from agents import precision
 from agents.replay import ReplayBuffer
+from benchmarks import timing
 from launch.sweeping import grid
 from launch.training import checkpoints
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError, resolve_config
 from launch.training.train import train
 from tests.fakes import save_edited_checkpoint, smoke_config
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _fake_gpus(monkeypatch, count: int = 1, major: int = 8) -> None:
@@ -154,3 +160,76 @@ def test_a_gpu_replay_copies_its_batches_from_pinned_memory(monkeypatch):
     replay.pins = True  # As on a GPU, whose copy this CPU build of torch cannot make.
     batch = replay.sample(4)
     assert pinned == [field.shape for field in batch] and len(pinned) == 5
+
+
+def test_a_timing_waits_for_the_gpu_before_and_after(monkeypatch):
+    waited = []
+    monkeypatch.setattr(torch.cuda, "synchronize", lambda device=None: waited.append(str(device)))
+    seconds, value = timing.elapsed("cuda:0", lambda x: waited.append("run") or x, 7)
+    assert waited == ["cuda:0", "run", "cuda:0"] and value == 7 and seconds >= 0
+    waited.clear()
+    timing.elapsed("cpu", lambda: waited.append("run"))
+    assert waited == ["run"]
+
+
+def test_the_gpu_checks_cpu_half_trains_resumes_renders_and_times(tmp_path):
+    """`benchmarks/gpu_check.sh`, what a session lent a GPU runs, passes here on the CPU."""
+    log = tmp_path / "gpu_check.txt"
+    env = {**os.environ, "GPU_CHECK_LOG": str(log), "PYTHON": sys.executable}
+    done = subprocess.run(
+        ["bash", "benchmarks/gpu_check.sh", "--cpu"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
+    )
+    text = log.read_text()
+    assert done.returncode == 0, text[-3000:]
+    for line in ("## train: exit 0", "Resumed", "## render: exit 0", "## update_speed: exit 0", "every step passed"):
+        assert line in text, text[-3000:]
+
+
+def _count_reads(monkeypatch) -> list[str]:
+    """Every read of a tensor's value by the host (`.item()`, `.tolist()`, `bool()`, ...): each a wait on a GPU."""
+    reads = []
+    for name in ("item", "tolist", "__bool__", "__int__", "__float__"):
+        original = getattr(torch.Tensor, name)
+        monkeypatch.setattr(torch.Tensor, name, lambda t, *a, _f=original, _n=name: reads.append(_n) or _f(t, *a))
+    return reads
+
+
+def _metrics(q: float, loss: float = 0.5) -> dict[str, torch.Tensor]:
+    return {"loss": torch.tensor([loss, loss]), "q": torch.tensor([1.0, q])}
+
+
+@pytest.mark.parametrize(
+    "qs,raised_at,error",
+    [
+        ([1.0] * 8, 8, None),
+        ([1.0, float("nan"), 1.0, float("inf")], 4, "q of seed 1 became nan at step 2"),  # The first, at its step.
+        ([1.0, 1.0, float("inf"), 1.0], 4, "q of seed 1 became inf at step 3"),
+        ([1e12, 1.0, float("nan"), 1.0], 4, "q of seed 1 became nan at step 3"),  # Diverging, then non-finite.
+    ],
+)
+def test_a_gpu_runs_guard_reads_every_few_updates_and_names_the_step_it_went_bad(qs, raised_at, error, monkeypatch):
+    warned = []
+    guard = FinitenessGuard(list, warned.append, (0, 1), read_every=4)
+    reads = _count_reads(monkeypatch)
+    for step, q in enumerate(qs, start=1):
+        if step < raised_at or error is None:
+            guard.check_metrics(_metrics(q), step)
+            assert len(reads) == step // 4, reads  # One read per 4 updates, none between.
+        else:
+            with pytest.raises(NonFiniteError, match=error):
+                guard.check_metrics(_metrics(q), step)
+    if qs[0] > 1e10:
+        assert warned == ["warning: q of seed 1 is 1e+12 at step 1: the run is diverging."]
+
+
+def test_a_gpu_runs_guard_reads_at_once_before_a_row_or_a_checkpoint():
+    guard = FinitenessGuard(list, print, (0,), read_every=100)
+    guard.check_metrics({"q": torch.tensor([float("nan")])}, 5)  # Held on the device.
+    with pytest.raises(NonFiniteError, match="q became nan at step 5"):
+        guard.check_tensors(6)
+    guard.check_metrics({"q": torch.tensor([float("nan")])}, 7)
+    with pytest.raises(NonFiniteError, match="q became nan at step 7"):
+        guard.check_metrics({"q": torch.tensor([float("nan")])}, 7, now=True)
+    guard.check_metrics({"q": torch.tensor([1.0])}, 8)
+    with pytest.raises(NonFiniteError, match="loss became nan at step 9"):  # Other metrics: those held read first.
+        guard.check_metrics({"loss": torch.tensor([float("nan")])}, 9, now=True)

@@ -21,35 +21,74 @@ class NonFiniteError(RuntimeError):
 
 
 class FinitenessGuard:
-    """Checks a learner's metrics and tensors; warns once on a loss past `DIVERGING`."""
+    """Checks a learner's metrics and tensors; warns once on a loss past `DIVERGING`.
+
+    On a CPU the metrics are read after every update. On a GPU a read is a wait for the
+    device, so `read_every` updates are checked on the device and read at once: the first
+    non-finite update (and the first diverging one) is kept there, with its step, so the
+    error names the step it happened at, not the step it was read at. `check_metrics(...,
+    now=True)` (a row to write) and `check_tensors` (a checkpoint to write) read at once.
+    """
 
     def __init__(
         self,
         tensors: Callable[[], list[torch.Tensor]],
         warn: Callable[[str], None] = print,
         seeds: Sequence[int] = (0,),
+        read_every: int = 1,
     ):
         self._tensors = tensors
         self._seeds = list(seeds)  # The group's: metrics are [K], seed seeds[k] at index k.
         self._warn = warn
         self._warned = False
         self._seen: Mapping | None = None
+        self._read_every = read_every
+        self._held: _Held | None = None  # Updates checked on the device, not yet read.
 
-    def check_metrics(self, metrics: Mapping[str, torch.Tensor], step: int) -> None:
-        """Raises `NonFiniteError` if a metric of the latest update is not finite (for any seed of the group)."""
-        if not metrics or metrics is self._seen:
-            return  # No update since the last check.
-        self._seen = metrics
+    def check_metrics(self, metrics: Mapping[str, torch.Tensor], step: int, *, now: bool = False) -> None:
+        """Raises `NonFiniteError` if a metric of an update so far is not finite (for any seed of the group).
+
+        With `read_every` > 1 the latest update is checked on the device and read with the next
+        `read_every - 1`, or at once with `now`.
+        """
+        if metrics and metrics is not self._seen:
+            self._seen = metrics
+            values, names, seeds = self._flatten(metrics)
+            if self._read_every == 1:
+                self._report(values, names, seeds, step)
+                return
+            if self._held is not None and self._held.names != names:
+                self.read()  # Another set of metrics (an agent's alternate update): read the ones held first.
+            self._held = self._held or _Held(values, names, seeds)
+            self._held.add(values, step)
+        if self._held is not None and (now or self._held.count >= self._read_every):
+            self.read()
+
+    def read(self) -> None:
+        """Reads the updates held on the device; raises or warns as `check_metrics` would have for each."""
+        held, self._held = self._held, None
+        if held is None:
+            return
+        read = torch.cat([held.flags.long(), held.steps]).tolist()  # The one wait for the device.
+        flags, steps = read[:2], read[2:]
+        for i in sorted((i for i in (0, 1) if flags[i]), key=steps.__getitem__):  # In the order they happened.
+            self._report(held.values[i], held.names, held.seeds, steps[i])
+
+    @staticmethod
+    def _flatten(metrics: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, tuple[str, ...], tuple[int, ...]]:
+        """Every metric in one float tensor, with each entry's name and seed index."""
         # Each [K] (or a number); on the device of the first tensor, so CUDA metrics, CPU tensors and
-        # numbers mix (one copy per CPU metric on a GPU run, no sync but the one read below).
+        # numbers mix (one copy per CPU metric on a GPU run).
         device = next((v.device for v in metrics.values() if isinstance(v, torch.Tensor)), torch.device("cpu"))
         raw = [torch.as_tensor(v, device=device).detach().reshape(-1) for v in metrics.values()]
-        values = torch.cat([v.float() for v in raw])
+        names = tuple(name for name, v in zip(metrics, raw) for _ in range(v.numel()))
+        seeds = tuple(k for v in raw for k in range(v.numel()))
+        return torch.cat([v.float() for v in raw]), names, seeds
+
+    def _report(self, values: torch.Tensor, names, seeds, step: int) -> None:
         largest = values.abs().max().item()  # NaN propagates through max: one read checks all.
         if math.isfinite(largest) and largest <= DIVERGING:
             return
-        names = [name for name, v in zip(metrics, raw) for _ in range(v.numel())]
-        seeds = [k for v in raw for k in range(v.numel())]
         of_seed = lambda i: f" of seed {self._seeds[seeds[i]]}" if len(self._seeds) > 1 else ""  # noqa: E731
         if not math.isfinite(largest):
             i = next(i for i, v in enumerate(values.tolist()) if not math.isfinite(v))
@@ -63,7 +102,8 @@ class FinitenessGuard:
             self._warn(f"warning: {names[i]}{of_seed(i)} is {largest:.3g} at step {step}: the run is diverging.")
 
     def check_tensors(self, step: int) -> None:
-        """Raises `NonFiniteError` if a learned tensor holds a NaN or infinity."""
+        """Raises `NonFiniteError` if a metric held or a learned tensor holds a NaN or infinity."""
+        self.read()
         tensors = self._tensors()
         if not tensors:
             return
@@ -76,3 +116,22 @@ class FinitenessGuard:
             f"the learner's weights hold NaN or infinite values at step {step}: training stopped, no checkpoint "
             "of this state was written (lower the learning rates)."
         )
+
+
+class _Held:
+    """Updates checked on the device: the first non-finite one and the first diverging one, with their steps."""
+
+    def __init__(self, values: torch.Tensor, names: tuple[str, ...], seeds: tuple[int, ...]):
+        self.names, self.seeds, self.count = names, seeds, 0
+        self.values = torch.zeros((2, *values.shape), dtype=values.dtype, device=values.device)
+        self.steps = torch.zeros(2, dtype=torch.int64, device=values.device)
+        self.flags = torch.zeros(2, dtype=torch.bool, device=values.device)  # [any non-finite, any diverging]
+
+    def add(self, values: torch.Tensor, step: int) -> None:
+        """Keeps `values` (of update `step`) where it is the first of its kind; no read of the device."""
+        flags = torch.stack([~values.isfinite().all(), (values.abs() > DIVERGING).any()])
+        first = flags & ~self.flags
+        self.values = torch.where(first[:, None], values, self.values)
+        self.steps.masked_fill_(first, step)
+        self.flags |= flags
+        self.count += 1

@@ -37,6 +37,7 @@ from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
 STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
 STOP_POLL = 100  # Steps between looks for the stop file.
+GPU_GUARD_READ_EVERY = 100  # Updates a GPU run's guard checks on the device between reads (launch/training/guard.py).
 
 
 class WorkdirVanished(RuntimeError):
@@ -229,7 +230,11 @@ class _Trainer:
             self.progress.close()
             raise
         learner = self.state.agent.learner
-        self.guard = FinitenessGuard(getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"])
+        # A GPU's metrics are read every GPU_GUARD_READ_EVERY updates (a read waits for the device).
+        read_every = 1 if str(self.cfg["device"]) == "cpu" else GPU_GUARD_READ_EVERY
+        self.guard = FinitenessGuard(
+            getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"], read_every=read_every
+        )
         self.stop_signal: str | None = None
         # Each seed's latest evaluation row; a resumed run starts from what its eval.csv holds, so a
         # rerun of a finished run (zero steps to go) reports its evaluations, not none.
@@ -304,7 +309,7 @@ class _Trainer:
     def _on_episode(self, result: dict[str, Any]) -> None:
         # Before `_on_step` of the same step (the loop's order), so a checkpoint there follows this
         # row; the guard goes first, so a non-finite metric never reaches a row.
-        self.guard.check_metrics(self.state.agent.metrics, result["total_steps"])
+        self.guard.check_metrics(self.state.agent.metrics, result["total_steps"], now=True)
         self._check_workdirs()  # A few stat calls an episode: no row is written into a deleted folder.
         k = result["seed"]
         metrics = {name: value[k] for name, value in self.state.agent.metrics.items()}
