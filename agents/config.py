@@ -125,6 +125,8 @@ class OffPolicyConfig(AgentConfig):
       gamma: the discount factor.
       tau: Polyak rate of the targets, `target <- tau * online + (1 - tau) * target`.
       n_step: transitions span this many steps (the adder's n-step return).
+      num_critics: J, the Q-functions of the critic ensemble (`make_critic`); 2, the twin critics
+        of TD3, SAC and SSPG, whose targets and actors take their minimum.
       replay_size: replay capacity in observation slots.
       min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
       updates_per_step: learner steps per environment step (fractions accumulate).
@@ -137,6 +139,7 @@ class OffPolicyConfig(AgentConfig):
     gamma: float = 0.99
     tau: float = 0.005
     n_step: int = 1
+    num_critics: int = 2
     replay_size: int = 1_000_000
     min_replay: int = 256
     updates_per_step: float = 1.0
@@ -157,6 +160,7 @@ class OffPolicyConfig(AgentConfig):
                 f"({self.replay_size}): lower the first or raise the second."
             )
         check(self.n_step >= 1, "n_step", ">= 1", self.n_step)
+        check(self.num_critics >= 1, "num_critics", ">= 1", self.num_critics)
         check(self.min_replay >= 0, "min_replay", ">= 0", self.min_replay)
         ups = self.updates_per_step
         check(

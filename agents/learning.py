@@ -22,7 +22,7 @@ import torch
 from agents.compiled import CompiledUpdate
 from agents.config import MaxEntropyConfig, OffPolicyConfig
 from agents.core import Learner
-from agents.networks import LOG_STD_MAX, TanhGaussianPolicy, TwinCritic, init_generators
+from agents.networks import LOG_STD_MAX, EnsembleCritic, TanhGaussianPolicy, init_generators
 from agents.noise import SeedNoise
 from agents.optim import LeanAdam
 from agents.precision import autocast
@@ -30,7 +30,7 @@ from agents.replay import Batch, ReplayBuffer
 
 
 class OffPolicyLearner(Learner, abc.ABC):
-    """What every off-policy actor-critic has: a policy, twin critics with a Polyak target, their optimizers.
+    """What every off-policy actor-critic has: a policy, a critic ensemble with a Polyak target, their optimizers.
 
     Its state is registered, not written out: `register(name, obj)` puts a module, an optimizer, a
     tensor or a list of generators into `state_dict` and `load_state_dict` under `name`;
@@ -76,8 +76,7 @@ class OffPolicyLearner(Learner, abc.ABC):
         generators = init_generators(seeds)
         self.policy = self.make_policy(obs_dim, action_dim, config, self.num_seeds, generators).to(self.device)
         check_policy(self.policy, self.num_seeds)
-        self.critic = TwinCritic(obs_dim, action_dim, config.hidden, num_seeds=self.num_seeds, generators=generators)
-        self.critic = self.critic.to(self.device)
+        self.critic = self.make_critic(obs_dim, action_dim, config, self.num_seeds, generators).to(self.device)
         # Each seed's sampling noise from its own generator, seeded from its own stream; the
         # policy draws from them, so seeds stay independent whatever the group.
         self.noise = SeedNoise.derived_from(generators, self.device)
@@ -105,6 +104,18 @@ class OffPolicyLearner(Learner, abc.ABC):
         Its `state_dict` tensors carry the seed axis first (`networks.seed_slice` takes one seed's).
         """
         return TanhGaussianPolicy(obs_dim, action_dim, config.hidden, config.log_std_bound, num_seeds, generators)
+
+    @classmethod
+    def make_critic(
+        cls, obs_dim: int, action_dim: int, config: OffPolicyConfig, num_seeds: int = 1, generators=None
+    ) -> torch.nn.Module:
+        """The critic ensemble of K seeds for `config`: `critic(obs, action)` is `[K, J, *batch]`.
+
+        J is `config.num_critics`. Whatever it returns is trained by `critic_step`, copied into
+        `target_critic`, saved and checked by the guard, all J members alike; the losses reduce
+        over J (a minimum in SSPG's, SAC's and TD3's, a subclass's own in its `update`).
+        """
+        return EnsembleCritic(obs_dim, action_dim, config.hidden, config.num_critics, num_seeds, generators)
 
     @staticmethod
     def policy_state(state: dict[str, Any]) -> dict[str, Any]:

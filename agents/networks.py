@@ -1,8 +1,8 @@
-"""Networks shared by SSPG and SAC: a tanh-squashed Gaussian policy and twin critics.
+"""Networks shared by the agents: a tanh-squashed Gaussian policy, a deterministic one, and a critic ensemble.
 
 Every network is an ensemble with a leading seed axis K (one member per independent
 seed of a group; K = 1 for a single run), evaluated as one batched matmul per layer.
-The twin critics are K x 2 members. Each member is initialised from its own seed's
+The critics are K x J members (J = 2, the twin critics, by default). Each member is initialised from its own seed's
 generator, so seed s starts from the same weights in any group.
 """
 
@@ -245,8 +245,9 @@ def seed_slice(state: dict[str, Any], index: int) -> dict[str, Any]:
     return {name: value[index : index + 1] for name, value in state.items()}
 
 
-class TwinCritic(nn.Module):
-    """Two Q-functions `Q_j(s, a)` per seed, K x 2 members evaluated together as batched matmuls."""
+class EnsembleCritic(nn.Module):
+    """J Q-functions `Q_j(s, a)` per seed (J = 2: the twin critics), K x J members evaluated together as
+    batched matmuls; member j of seed k is initialised from seed k's generator."""
 
     def __init__(
         self,

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents.networks import TanhGaussianPolicy, TwinCritic, gaussian_entropy
+from agents.networks import EnsembleCritic, TanhGaussianPolicy, gaussian_entropy
 from agents.replay import Batch, ReplayBuffer
 from agents.sac.config import SACConfig
 from agents.sac.learner import SACLearner
@@ -57,7 +57,7 @@ def test_squashed_log_prob_matches_torch_tanh_transform():
 
 def test_twin_critic_is_two_independent_mlps():
     torch.manual_seed(0)
-    critic = TwinCritic(3, 2, (5, 4))
+    critic = EnsembleCritic(3, 2, (5, 4))
     obs, act = torch.randn(1, 6, 3), torch.randn(1, 6, 2)
     q = critic(obs, act)
     weights, biases = critic.net.weights, critic.net.biases
@@ -73,7 +73,7 @@ def test_twin_critic_is_two_independent_mlps():
 
 def test_twin_critic_follows_its_parameters_through_copies_and_conversions():
     torch.manual_seed(0)
-    critic = TwinCritic(3, 2, (5, 4))
+    critic = EnsembleCritic(3, 2, (5, 4))
     obs, act = torch.randn(1, 6, 3), torch.randn(1, 6, 2)
     twin = copy.deepcopy(critic)
     with torch.no_grad():
@@ -156,7 +156,7 @@ def _policy_grads(policy, loss):
 
 def test_actor_gradient_contains_exactly_alpha_grad_next_entropy():
     torch.manual_seed(0)
-    policy, critic = TanhGaussianPolicy(4, 2, (16, 16)), TwinCritic(4, 2, (16, 16))
+    policy, critic = TanhGaussianPolicy(4, 2, (16, 16)), EnsembleCritic(4, 2, (16, 16))
     obs, next_obs = torch.randn(1, 8, 4), torch.randn(1, 8, 4)
     pi = policy(torch.cat([obs, next_obs], 1), num_samples=3)
     here, there = pi.split(8)

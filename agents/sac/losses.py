@@ -1,7 +1,7 @@
 """SAC's critic target and actor objective (Haarnoja et al. 2018, v2), shaped as `agents/sspg/losses.py`.
 
 Shapes: `K` seeds (each loss is per seed), `B` transitions, `N` policy samples per state
-(1 here), `J = 2` critics; axes are counted from the right, so the seed axis may be absent.
+(1 here), `J` critics (2 by default); axes are counted from the right, so the seed axis may be absent.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """SSPG's math, equation by equation (paper section 5): H(s'), the critic target, the actor loss.
 
 Shapes: `K` seeds (a leading axis every tensor has, trained independently: each loss is
-per seed), `B` transitions, `N` policy samples per state, `J = 2` critics. Every function
+per seed), `B` transitions, `N` policy samples per state, `J` critics (2 by default). Every function
 also takes its inputs without the seed axis (axes are counted from the right).
 
 Switches (each one config field away, see `agents/sspg/config.py:SSPGConfig`):

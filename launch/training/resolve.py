@@ -254,7 +254,7 @@ def inexact_changes(saved: dict[str, Any], cfg: dict[str, Any]) -> list[str]:
 def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
     """The first field (dotted) where two resolved configs differ beyond `RESUMABLE_CHANGES`, as
     `key: <saved> there, <cfg> now`; None when they are the same run."""
-    saved, cfg = flatten(saved), flatten(cfg)
+    saved, cfg = flatten(with_later_agent_fields(saved)), flatten(cfg)
     # What tells two runs apart most plainly first: another task or agent is named as such.
     first = ("env", "agent.name", "variant")
     for key in [*first, *sorted((set(saved) | set(cfg)) - set(first))]:
@@ -263,6 +263,22 @@ def first_difference(saved: dict[str, Any], cfg: dict[str, Any]) -> str | None:
         if saved.get(key) != cfg.get(key):
             return f"{key}: {saved.get(key)!r} there, {cfg.get(key)!r} now"
     return None
+
+
+def with_later_agent_fields(saved: dict[str, Any]) -> dict[str, Any]:
+    """`saved` with the agent fields its agent gained after it was written, at their defaults.
+
+    A saved agent config is complete when written, so a field it lacks was added since (e.g.
+    `num_critics`), and the run trained with what that field's default does.
+    """
+    agent = saved.get("agent")
+    if not isinstance(agent, dict):
+        return saved
+    try:
+        defaults = registry.to_dict(registry.config_class(agent.get("name")).from_dict({}))
+    except (AgentConfigError, TypeError, ValueError):
+        return saved  # An agent this checkout does not know: compared as written.
+    return {**saved, "agent": {**defaults, **agent}}
 
 
 def check_same_run(saved: dict[str, Any], cfg: dict[str, Any], where: str) -> None:
