@@ -81,7 +81,7 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
 
     @abc.abstractmethod
     def _camera_model(self):
-        """The `mujoco.MjModel` whose cameras `render` can use."""
+        """The `mujoco.MjModel` whose cameras `render` can use; None for a task that has no cameras."""
 
     def _max_frame_size(self) -> tuple[int, int]:
         """The largest `(height, width)` `render` accepts (the model's off-screen buffer)."""
@@ -110,6 +110,8 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         import mujoco
 
         model = self._camera_model()
+        if model is None:
+            raise ValueError(f"{self.name} draws itself and has no cameras to choose: leave --camera out.")
         names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) or str(i) for i in range(model.ncam)]
         listed = ", ".join(f"{i} ({n})" for i, n in enumerate(names)) or "none besides -1"
         if isinstance(camera, str) and camera.lstrip("-").isdigit():

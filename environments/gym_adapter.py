@@ -8,6 +8,8 @@ resets continue the environment's own generator, so a seed fixes every episode.
 from __future__ import annotations
 
 import functools
+import os
+import warnings
 
 import numpy as np
 
@@ -38,19 +40,56 @@ def newest_id(env_id: str) -> str | None:
 
 @functools.cache
 def listed_ids() -> tuple[str, ...]:
-    """The MuJoCo tasks, in their newest version: what `--list` shows."""
+    """Every task this codebase can train here, in its newest version: what `--list` shows.
+
+    That is each Gymnasium task with bounded continuous (Box) actions and a vector observation
+    that can be made on this machine: MuJoCo's and classic control's (Pendulum,
+    MountainCarContinuous), and Box2D's where `gymnasium[box2d]` is installed. Each candidate is
+    made once to read its spaces (about a second for all of them).
+    """
     import gymnasium
 
     newest: dict[str, tuple[int, str]] = {}
     for env_id, spec in gymnasium.registry.items():
-        entry = spec.entry_point if isinstance(spec.entry_point, str) else ""
-        if "gymnasium.envs.mujoco" in entry and spec.version is not None:
-            if spec.version >= newest.get(spec.name, (-1, ""))[0]:
-                newest[spec.name] = (spec.version, env_id)
-    return tuple(sorted(env_id for _, env_id in newest.values()))
+        if spec.version is None or spec.namespace is not None or retired(env_id):
+            continue  # Unversioned, a namespace's functional (JAX) versions, or mujoco-py's.
+        if spec.version >= newest.get(spec.name, (-1, ""))[0]:
+            newest[spec.name] = (spec.version, env_id)
+    return tuple(sorted(env_id for _, env_id in newest.values() if _trainable(env_id)))
+
+
+def _trainable(env_id: str) -> bool:
+    """Whether `env_id` can be made here and has bounded Box actions and a vector observation."""
+    import gymnasium
+
+    try:
+        with warnings.catch_warnings():  # A model's deprecation notes are not the listing's business.
+            warnings.simplefilter("ignore")
+            env = gymnasium.make(env_id)
+    except Exception:  # noqa: BLE001 - a dependency this machine lacks (Box2D, a shim): not listed.
+        return False
+    try:
+        actions, observations = env.action_space, env.observation_space
+        return (
+            isinstance(actions, gymnasium.spaces.Box)
+            and bool(np.isfinite(actions.low).all() and np.isfinite(actions.high).all())
+            and isinstance(observations, gymnasium.spaces.Box)
+            and len(observations.shape) == 1
+        )
+    finally:
+        env.close()
 
 
 MAX_FRAME_SIZE = 4096  # Pixels per side; the off-screen buffer is grown to the frame up to this.
+
+
+def _resized(frame: np.ndarray, height: int, width: int) -> np.ndarray:
+    """`frame` at `(height, width)` by nearest neighbour (a video's frames must all be one size)."""
+    if frame.shape[:2] == (height, width):
+        return frame
+    rows = np.linspace(0, frame.shape[0] - 1, height).round().astype(np.intp)
+    cols = np.linspace(0, frame.shape[1] - 1, width).round().astype(np.intp)
+    return np.ascontiguousarray(frame[rows][:, cols])
 
 
 class GymEnvironment(TaskEnvironment):
@@ -58,6 +97,8 @@ class GymEnvironment(TaskEnvironment):
 
     def __init__(self, env_id: str, seed: int, *, action_repeat: int = 1, time_limit: int | None = None):
         import gymnasium
+
+        os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # Classic control draws with pygame: off-screen.
 
         kwargs = {}
         if time_limit is not None:
@@ -104,11 +145,17 @@ class GymEnvironment(TaskEnvironment):
         return np.asarray(obs, np.float32).ravel(), float(reward), bool(terminated), bool(truncated)
 
     def render(self, height: int = 480, width: int = 640, camera: int | str | None = None) -> np.ndarray:
+        base = self._env.unwrapped
+        if not self._is_mujoco():
+            # A task that draws itself (classic control through pygame): its own frame, scaled to the size.
+            if camera is not None:
+                raise ValueError(f"{self.name} draws itself and has no cameras to choose: leave --camera out.")
+            frame = self._env.render()
+            if frame is None or getattr(frame, "ndim", 0) != 3:
+                raise ValueError(f"{self.name} does not render to an RGB array (render_mode='rgb_array').")
+            return _resized(np.asarray(frame, np.uint8), height, width)
         from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
-        base = self._env.unwrapped
-        if not hasattr(base, "model") or not hasattr(base, "mujoco_renderer"):
-            raise ValueError(f"{self.name}: off-screen rendering at a chosen size needs a MuJoCo environment.")
         key = (height, width, camera)
         if key not in self._renderers:
             vis = base.model.vis.global_
@@ -119,11 +166,12 @@ class GymEnvironment(TaskEnvironment):
             )
         return self._renderers[key].render("rgb_array")
 
-    def _camera_model(self):
+    def _is_mujoco(self) -> bool:
         base = self._env.unwrapped
-        if not hasattr(base, "model"):
-            raise ValueError(f"{self.name}: off-screen rendering needs a MuJoCo environment.")
-        return base.model
+        return hasattr(base, "model") and hasattr(base, "mujoco_renderer")
+
+    def _camera_model(self):
+        return self._env.unwrapped.model if self._is_mujoco() else None
 
     def _max_frame_size(self) -> tuple[int, int]:
         return MAX_FRAME_SIZE, MAX_FRAME_SIZE  # `render` grows the model's buffer to the frame.

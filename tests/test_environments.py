@@ -201,11 +201,14 @@ def test_list_names_covers_both_families():
         "dmc:ball_in_cup-catch",
         *[f"gym:{e}-v5" for e in ("Hopper", "Walker2d", "HalfCheetah", "Ant", "Humanoid", "Swimmer", "Reacher")],
         "gym:InvertedPendulum-v5",
+        "gym:Pendulum-v1",  # Classic control's continuous tasks, drawn by pygame.
+        "gym:MountainCarContinuous-v0",
     ]:
         assert expected in names
+    assert not {"gym:CartPole-v1", "gym:Hopper-v4", "gym:Hopper-v3"} & set(names)  # Discrete, older, retired.
 
 
-@pytest.mark.parametrize("name", ["dmc:walker-walk", "gym:Hopper-v5"])
+@pytest.mark.parametrize("name", ["dmc:walker-walk", "gym:Hopper-v5", "gym:Pendulum-v1"])
 def test_render_returns_rgb_frames_of_the_asked_size(name):
     env = environments.make(name, seed=0)
     env.reset()
@@ -286,3 +289,12 @@ def test_a_task_whose_observations_are_not_arrays_is_one_clear_error(monkeypatch
     monkeypatch.setattr(dmc, "all_tasks", lambda: {("lists", "bad"): factory})
     with pytest.raises(ValueError, match=r"dmc:lists-bad: its task's get_observation must return numpy arrays"):
         dmc.DMCEnvironment("lists", "bad", seed=0)
+
+
+def test_a_task_that_draws_itself_has_no_cameras_to_choose():
+    env = environments.make("gym:Pendulum-v1", seed=0)
+    env.reset()
+    with pytest.raises(ValueError, match="draws itself and has no cameras to choose: leave --camera out"):
+        env.check_render(48, 64, "1")
+    assert env.check_render(48, 64, None) is None
+    env.close()

@@ -19,7 +19,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def smoke_runs(tmp_path_factory):
     """A tiny trained checkpoint on a dm_control and a Gymnasium task."""
     runs = {}
-    for env in ("dmc:cartpole-swingup", "gym:Hopper-v5"):
+    for env in ("dmc:cartpole-swingup", "gym:Hopper-v5", "gym:Pendulum-v1"):
         config = smoke.get_config()
         config.env = env
         config.num_steps = 200
@@ -150,3 +150,19 @@ def test_runs_are_labelled_by_agent_preset_or_arm(name, variant, label):
     from eval.plot import agent_label
 
     assert agent_label({"agent": {"name": name}, "variant": variant}) == label
+
+
+def test_a_classic_control_task_trains_and_renders_through_its_own_drawing(smoke_runs, tmp_path):
+    """gym:Pendulum-v1 is drawn by pygame (`render_mode="rgb_array"`), scaled to the size asked for."""
+    import imageio.v3 as iio
+
+    out = tmp_path / "pendulum.mp4"
+    args = ["--ckpt", smoke_runs["gym:Pendulum-v1"], "--max-steps", "9", "--width", "96", "--height", "64"]
+    done = _render(*args, "--out", str(out), gl="egl")
+    assert done.returncode == 0, done.stderr
+    frames = iio.imread(out)
+    assert frames.shape == (10, 64, 96, 3) and frames.std() > 5
+    assert iio.immeta(out)["fps"] == pytest.approx(30.0)  # Pendulum's own render_fps.
+    camera = _render(*args, "--camera", "0", "--out", str(tmp_path / "c.mp4"), gl="egl")
+    lines = camera.stderr.strip().splitlines()
+    assert camera.returncode == 2 and len(lines) == 1 and "has no cameras to choose" in lines[0], camera.stderr
