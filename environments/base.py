@@ -10,6 +10,7 @@ after LAST starting a new episode.
 from __future__ import annotations
 
 import abc
+import math
 
 import dm_env
 import numpy as np
@@ -78,6 +79,21 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
     @abc.abstractmethod
     def render(self, height: int = 480, width: int = 640, camera: int | str | None = None) -> np.ndarray:
         """An RGB frame `(height, width, 3)` uint8 of the current state, off-screen."""
+
+    @property
+    def episode_limit(self) -> int | None:
+        """Agent steps after which an episode is cut (a time limit), or None where it never is.
+
+        `time_limit` when given; otherwise the task's own (`_own_limit`).
+        """
+        if self._time_limit is not None:
+            return self._time_limit
+        own = self._own_limit()
+        return None if own is None else math.ceil(own / self._action_repeat)
+
+    def _own_limit(self) -> int | None:
+        """The task's own time limit in its environment steps (before action repeat), or None."""
+        return None
 
     @abc.abstractmethod
     def _camera_model(self):

@@ -9,6 +9,7 @@ as length-1.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 
 import dm_env
@@ -75,6 +76,10 @@ class DMCEnvironment(TaskEnvironment):
             action_repeat=action_repeat,
             time_limit=time_limit,
         )
+
+    def _own_limit(self) -> int | None:
+        limit = getattr(self._env, "_step_limit", None)  # dm_control's time_limit / control_timestep.
+        return None if limit is None or not math.isfinite(limit) else int(limit)
 
     @property
     def observation_keys(self) -> tuple[str, ...]:

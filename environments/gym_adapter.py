@@ -127,6 +127,10 @@ class GymEnvironment(TaskEnvironment):
             f"gym:{env_id}", size, space.low, space.high, action_repeat=action_repeat, time_limit=time_limit
         )
 
+    def _own_limit(self) -> int | None:
+        spec = self._env.spec
+        return None if spec is None or spec.max_episode_steps is None else int(spec.max_episode_steps)
+
     @property
     def gym_env(self):
         """The wrapped Gymnasium environment, for benchmarks and inspection."""

@@ -98,6 +98,8 @@ def _sweep(cells, directory: str) -> int:
             todo.remove(cell)
     if not todo:
         return 0
+    for note in grid.time_limit_notes(todo):
+        print(note, flush=True)
     for cell in todo:
         cell.config["threads"] = cell.config["threads"] or 1  # torch's default would take every core.
     threads = max(c.config["threads"] for c in todo)

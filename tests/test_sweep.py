@@ -88,6 +88,9 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
                 assert int(_rows(os.path.join(cell, "metrics", "eval.csv"))[-1]["step"]) == 300
                 assert f"done {env} {agent} seed {seed}: eval return" in out
     assert "[8/8, elapsed" in out
+    # The smoke base's 50-step episodes apply to every task: said before any cell runs.
+    assert "note: dmc:cartpole-swingup: episodes end at 50 steps (time_limit, from the sweep's base" in out
+    assert "the task's own at 1000" in out and out.index("note: dmc:cartpole") < out.index("done ")
 
 
 def _by_hand(values):
@@ -399,3 +402,23 @@ def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun
     lines = [line for line in changed.stderr.splitlines() if line.strip()]
     assert changed.returncode == 2 and len(lines) == 1, changed.stderr
     assert "cell dmc:cartpole-swingup sspg-fixed seed 0" in lines[0] and "agent.alpha: 0.2 there, 0.1 now" in lines[0]
+
+
+@pytest.mark.parametrize(
+    "env,time_limit,action_repeat,note",
+    [
+        ("dmc:cartpole-swingup", 50, 1, "episodes end at 50 steps (time_limit, from the sweep's base config or "),
+        ("dmc:cartpole-swingup", 250, 4, None),  # The task's own 1000 steps at action repeat 4.
+        ("dmc:cartpole-swingup", 200, 4, "the task's own at 250"),
+        ("dmc:cartpole-swingup", None, 1, None),
+        ("gym:Pendulum-v1", 100, 1, "the task's own at 200"),
+        ("gym:Pendulum-v1", 500, 1, None),  # Longer than the task's own: asked for, not inherited.
+    ],
+)
+def test_a_time_limit_shorter_than_a_tasks_own_is_said_per_task(env, time_limit, action_repeat, note):
+    from launch.sweeping import grid
+
+    config = {"time_limit": time_limit, "action_repeat": action_repeat}
+    cells = [grid.Cell(env, arm, (0,), "unused", config) for arm in ("sspg", "sac")]
+    notes = grid.time_limit_notes(cells)
+    assert notes == [] if note is None else (len(notes) == 1 and note in notes[0]), notes

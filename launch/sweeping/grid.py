@@ -291,6 +291,31 @@ def check_devices(cells: list[Cell], gpus_per_cell: float) -> None:
             )
 
 
+def time_limit_notes(cells: list[Cell]) -> list[str]:
+    """A line per task whose episodes the sweep's `time_limit` cuts short of the task's own.
+
+    A base config's `time_limit` applies to every task of the sweep (`configs/smoke.py`'s 50
+    steps would score cartpole-swingup near 0), so the sweep says so before it runs.
+    """
+    import environments
+
+    notes: dict[str, str] = {}
+    for cell in cells:
+        limit = cell.config.get("time_limit")
+        if limit is None or cell.env in notes:
+            continue
+        env = environments.make(cell.env, seed=0, action_repeat=int(cell.config.get("action_repeat") or 1))
+        own = env.episode_limit
+        env.close()
+        if own is None or limit < own:
+            notes[cell.env] = (
+                f"note: {cell.env}: episodes end at {limit} steps (time_limit, from the sweep's base config or "
+                f"overrides), the task's own at {own if own is not None else 'none'}; overrides "
+                "{'time_limit': None} keep each task's own."
+            )
+    return list(notes.values())
+
+
 def _check(config: dict[str, Any], scratch_workdir: str, where: str) -> None:
     try:
         resolve_config({**config, "workdir": scratch_workdir})
