@@ -258,8 +258,43 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
     missing = [e for e in envs if e not in reference.normalise]
     if reference.normalise and missing:
         return [f"No aggregate: the reference has no normalising score for {missing[0]}.\n"]
-    norm = {e: reference.normalise.get(e) or max(v.mean() for v in finals[e].values()) or 1.0 for e in envs}
-    seeds = min(len(v) for f in finals.values() for v in f.values())
+    note = ""
+    if reference.normalise:
+        norm = {e: reference.normalise[e] for e in envs}
+        used = {e: f"{norm[e]:g} (reference)" for e in envs}
+    else:
+        best = {e: max(finals[e], key=lambda a, e=e: finals[e][a].mean()) for e in envs}
+        norm = {e: float(finals[e][best[e]].mean()) for e in envs}
+        used = {e: f"{norm[e]:.4g} ({best[e]}'s mean)" for e in envs}
+        largest = max(norm.values())
+        noisy = [e for e in envs if _near_zero(finals[e][best[e]], norm[e], largest)]
+        if noisy:
+            note = "Left out of the aggregate, where dividing by the best mean would magnify noise: " + "; ".join(
+                f"{e} (best mean {norm[e]:.3g}: not clearly above 0, or under {NEAR_ZERO_FRACTION:.0%} of the "
+                f"largest task's {largest:.3g})"
+                for e in noisy
+            )
+            note += ". A reference file's normalising scores (--reference) would keep them."
+            envs = [e for e in envs if e not in noisy]
+            if len(envs) < 2:
+                return [f"No aggregate: {note}\n"]
+    lines = _aggregate_lines(envs, finals, norm, used, complete, agents, reference)
+    return lines + ([note] if note else []) + [""]
+
+
+NEAR_ZERO_FRACTION = 0.01  # A best mean under this fraction of the largest task's is a normaliser near zero.
+
+
+def _near_zero(values: np.ndarray, mean: float, largest: float) -> bool:
+    """Whether a task's best mean is too close to zero to divide by: not above two standard errors of
+    its seeds, or under `NEAR_ZERO_FRACTION` of the largest task's best mean (returns of another scale)."""
+    sem = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
+    return mean <= 2 * sem or mean <= 0 or mean < NEAR_ZERO_FRACTION * largest
+
+
+def _aggregate_lines(envs, finals, norm, used, complete, agents, reference: Reference) -> list[str]:
+    """The aggregate's table over `envs`, each task's returns divided by `norm[env]` (`used` says how)."""
+    seeds = min(len(finals[e][a]) for e in envs for a in complete)
     scores = {a: np.stack([finals[e][a][:seeds] / norm[e] for e in envs], axis=1) for a in complete}
     points, intervals = _estimates(scores)
     divisors = {norm[e] for e in envs}
@@ -287,7 +322,8 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
     left = [a for a in agents if a not in complete]
     if left:
         lines.append(f"\nNot in the aggregate (not run on every task): {', '.join(left)}.")
-    return lines + [""]
+    lines.append("\nNormalised by: " + ", ".join(f"{e} {used[e]}" for e in envs) + ".")
+    return lines
 
 
 def reading(groups, budgets, baseline: str, reference: Reference | None = None) -> str:

@@ -159,3 +159,24 @@ def test_table_refuses_an_unknown_baseline_and_a_missing_reference(tmp_path, cap
     assert "--baseline td3 is not among the agents found (sac, sspg)" in capsys.readouterr().err
     assert table.main([str(runs), "--reference", str(tmp_path / "none.json")]) == 2
     assert "No such file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "tiny,fragment",
+    [
+        ([0.004, 0.0041, 0.0039, 0.004, 0.0042], "dmc:c-run (best mean 0.00404: not clearly above 0, or under 1%"),
+        ([-3.0, 1.0, 2.0, -1.0, 0.5], "dmc:c-run (best mean"),  # Indistinguishable from zero.
+    ],
+)
+def test_an_aggregate_leaves_out_a_task_whose_normaliser_is_near_zero(tmp_path, tiny, fragment):
+    """Divided by its best mean, a task where every arm scores about 0.004 would make one arm 1.000."""
+    runs = _sweep(tmp_path / "runs")
+    for agent, scale in (("sspg", 1.0), ("sac", 0.72)):
+        for seed, value in enumerate(tiny):
+            fake_run(runs, "dmc:c-run", agent, seed, [value / 2, value * scale])
+    out = str(tmp_path / "results")
+    assert table.main([str(runs), "--out", out]) == 0
+    text = open(out + ".md").read()
+    assert "### Aggregate over 2 tasks (returns divided by the best agent's mean on each task" in text
+    assert "Left out of the aggregate, where dividing by the best mean would magnify noise: " + fragment in text
+    assert "Normalised by: dmc:a-run 920 (sspg's mean), dmc:b-run 650 (sac's mean)." in text
