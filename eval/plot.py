@@ -146,7 +146,7 @@ def plot(groups, out: str) -> None:
             steps, mean, std = aggregate(seeds)
             if not len(steps):
                 continue
-            ax.plot(steps, mean, label=f"{agent.upper()} (n={len(has_rows(seeds))} seeds)")
+            ax.plot(steps, mean, label=f"{agent} (n={len(has_rows(seeds))} seeds)")  # The table's label.
             ax.fill_between(steps, mean - std, mean + std, alpha=0.25)
         ax.set_title(env)
         ax.set_xlabel("environment steps")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import sys
 from collections.abc import Callable
 from typing import NoReturn
@@ -48,7 +49,13 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
             message = f"{type(error).__name__}: {error}"
         message = " ".join(message.replace("\\n", " ").replace("\\'", "'").replace("\n", " ").split())
         overrides = [a.split("=")[0] for a in argv[1:] if a.startswith(f"--{flag}.")]
-        where = file_arg if in_file else ", ".join(overrides) or file_arg or flag
+        # The overrides the message names (a misspelt field); all of them where it names none.
+        named = [
+            o
+            for o in overrides
+            if f"{o}=" in message or re.search(rf"(?<![\w.]){re.escape(o.rsplit('.', 1)[-1])}(?!\w)", message)
+        ]
+        where = file_arg if in_file else ", ".join(named or overrides) or file_arg or flag
         fail(f"bad {flag} ({where}): {message}")
 
     return parse

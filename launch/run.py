@@ -14,6 +14,7 @@ from ml_collections import config_flags  # noqa: E402
 from launch.flag_errors import parser_for  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file("config", None, "Path to a config file, e.g. configs/walker.py[:sac].")
+_SHOW = flags.DEFINE_bool("show", False, "Print the resolved config, each field's value and origin, and exit.")
 flags.mark_flags_as_required(["config"])
 
 
@@ -26,6 +27,8 @@ def main(argv):
     from launch.loggers.terminal import significant
     from launch.training.train import USER_ERRORS, train
 
+    if _SHOW.value:
+        return _show()
     try:
         summary = train(_CONFIG.value)
     except USER_ERRORS as error:
@@ -36,6 +39,23 @@ def main(argv):
     returns = [significant(row["eval_return_mean"]) for row in summary["last_eval"]]
     if returns:
         print(f"Done: {summary['steps']} steps; last eval return {', '.join(returns)}; {summary['workdir']}")
+    return 0
+
+
+def _show() -> int:
+    """Prints every field of the resolved config with its value and origin (`launch/training/show.py`)."""
+    from launch.sweeping.grid import load_python_file
+    from launch.training.resolve import ConfigError
+    from launch.training.show import describe
+
+    path, _, parameter = config_flags.get_config_filename(flags.FLAGS["config"]).partition(":")
+    module = load_python_file(path)
+    file_config = module.get_config(parameter) if parameter else module.get_config()
+    try:
+        print(describe(_CONFIG.value, file_config, config_flags.get_override_values(flags.FLAGS["config"])))
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     return 0
 
 

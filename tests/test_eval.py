@@ -89,8 +89,16 @@ def test_render_corrupt_checkpoint_and_unwritable_output(smoke_runs, tmp_path):
     assert done.returncode == 2 and "Cannot create the folder" in done.stderr and "Rendering with" not in done.stdout
 
 
-def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys):
+def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys, monkeypatch):
+    import matplotlib.axes
+
     from eval import plot
+
+    labels = []
+    draw = matplotlib.axes.Axes.plot
+    monkeypatch.setattr(
+        matplotlib.axes.Axes, "plot", lambda ax, *a, **kw: labels.append(kw.get("label")) or draw(ax, *a, **kw)
+    )
 
     fake_run(tmp_path, "dmc:walker-walk", "sspg", 0, [10, 50, 90])
     fake_run(tmp_path, "dmc:walker-walk", "sspg", 1, [20, 70, 70])
@@ -103,6 +111,7 @@ def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys):
     assert "| dmc:walker-walk | sspg | 2 | 3000 | 80.0 ± 10.0 | 80.0 |" in table
     assert "| dmc:walker-walk | sac | 1 | 3000 | 7.0 ± 0.0 | 7.0 |" in table
     assert "| gym:Hopper-v5 | sac | 1 | 3000 | 3.0 ± 0.0 | 3.0 |" in table
+    assert sorted(labels) == ["sac (n=1 seeds)", "sac (n=1 seeds)", "sspg (n=2 seeds)"]  # The table's labels.
 
 
 def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):

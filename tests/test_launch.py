@@ -232,3 +232,28 @@ def test_the_terminal_shows_returns_to_three_significant_figures(value, shown):
     from launch.loggers.terminal import significant
 
     assert significant(value) == shown  # 0.0211 printed as 0.0 looked like broken learning.
+
+
+def test_show_prints_every_field_with_its_value_and_origin_and_trains_nothing(tmp_path):
+    done = subprocess.run(
+        [
+            sys.executable,
+            "launch/run.py",
+            "--config=configs/smoke.py:official",
+            "--config.seed=3",
+            "--config.agent.tau=0.01",
+            f"--config.workdir={tmp_path / 'run'}",
+            "--show",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    rows = {line.split()[0]: line.split(None, 2)[1:] for line in done.stdout.splitlines()}
+    assert rows["seed"] == ["3", "flag"] and rows["agent.tau"] == ["0.01", "flag"]
+    assert rows["agent.entropy_estimator"] == ["'gaussian'", "preset official"]
+    assert rows["time_limit"] == ["50", "config file"] and rows["device"] == ["'cpu'", "default"]
+    assert rows["agent.num_critics"] == ["2", "default (SSPGConfig)"]
+    assert not (tmp_path / "run").exists()

@@ -370,3 +370,16 @@ def test_a_full_disk_is_named_leaves_no_tmp_and_resume_works_after(tmp_path):
         subprocess.run(["mount", "-o", "remount,size=8m", small], check=True)
         done = _cli(RUN, f"--config={SMOKE}", f"--config.workdir={workdir}", "--config.num_steps=400")
         assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize(
+    "bad,where",
+    [
+        ("--config.num_step=3", "(--config.num_step): no such config field: 'num_step' Did you mean"),
+        ("--config.agent.alpah=3", "(--config.agent.alpah): no such config field: 'alpah'"),
+        ("--config.num_steps=abc", "(--config.num_steps): flag --config.num_steps=abc"),
+    ],
+)
+def test_a_bad_override_is_named_alone_not_beside_the_good_ones(bad, where, tmp_path):
+    done = _cli("launch/run.py", f"--config={SMOKE}", bad, f"--config.workdir={tmp_path}", "--config.seed=1")
+    _one_line_error(done, f"bad config {where}")

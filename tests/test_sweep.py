@@ -289,7 +289,7 @@ BAD_SWEEPS = [
     ({"seed": [0]}, "unknown field 'seed'"),
     ({"envs": ["dmc:walker-wlak"]}, "dmc:walker-walk"),
     ({"agents": ["offical"]}, "offical"),
-    ({"overrides": {"num_stepz": 10}}, "sweep override 'num_stepz' is not a config field"),
+    ({"overrides": {"num_stepz": 10}}, "sweep override 'num_stepz' is not a config field (did you mean 'num_steps'?)"),
     ({"overrides": {"agent": {"tau": 5.0}}}, "agent.tau must be in (0, 1]"),
     ({"overrides": {"agent": {"alhpa": 0.1}}}, "sweep override 'agent.alhpa' is not a config field"),
     ({"overrides": {"precision": "fp16"}}, "precision must be one of ('float32', 'bfloat16', 'auto')"),
@@ -298,10 +298,10 @@ BAD_SWEEPS = [
     # Named arms: a misspelt field, an unknown config, a bad shape or name, an arm that is not defined.
     (
         {"agents": ["sac-fixed"], "arms": {"sac-fixed": {"config": "sac", "overrides": {"agent": {"tune_alph": 0}}}}},
-        "sweep arm 'sac-fixed': override 'agent.tune_alph' is not a config field",
+        "sweep arm 'sac-fixed': override 'agent.tune_alph' is not a config field (did you mean 'agent.tune_alpha'?)",
     ),
     ({"agents": ["x"], "arms": {"x": {"config": "sacc"}}}, "sweep arm 'x' (config 'sacc')"),
-    ({"agents": ["x"], "arms": {"x": {"config": "sac", "overides": {}}}}, "sweep arm 'x' must be {'config'"),
+    ({"agents": ["x"], "arms": {"x": {"config": "sac", "overides": {}}}}, "(did you mean 'overrides' for 'overides'?)"),
     ({"agents": ["sac"], "arms": {"sac": {"config": "sac"}}}, "has an agent's or preset's own name"),
     ({"agents": ["td3-fujimoto"], "arms": {"td3-fujimoto": {"config": "td3"}}}, "has an agent's or preset's own name"),
     ({"agents": ["a/b"], "arms": {"a/b": {"config": "sac"}}}, "must be a plain folder name"),

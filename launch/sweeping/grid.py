@@ -27,6 +27,7 @@ whose saved config is not its arm's (an arm redefined after it ran) is refused b
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import importlib.util
 import json
 import os
@@ -194,8 +195,11 @@ def _arms(raw) -> dict[str, Arm]:
         if name in base.presets() or name in registry.AGENTS:
             raise SweepError(f"sweep arm {name!r} has an agent's or preset's own name: call it e.g. '{name}-mine'.")
         if not isinstance(arm, dict) or "config" not in arm or set(arm) - set(ARM_FIELDS):
+            wrong = sorted(set(arm) - set(ARM_FIELDS)) if isinstance(arm, dict) else []
+            close = difflib.get_close_matches(wrong[0], ARM_FIELDS, n=1) if wrong else []
+            hint = f" (did you mean {close[0]!r} for {wrong[0]!r}?)" if close else ""
             raise SweepError(
-                f"sweep arm {name!r} must be {{'config': <agent or preset>, 'overrides': {{...}}}}, got {arm!r}."
+                f"sweep arm {name!r} must be {{'config': <agent or preset>, 'overrides': {{...}}}}, got {arm!r}{hint}."
             )
         overrides = arm.get("overrides") or {}
         if not isinstance(overrides, dict):
@@ -235,7 +239,10 @@ def _apply(config, overrides: dict[str, Any], what: str) -> None:
         try:
             base.apply(config, {key: value})  # The config is locked: a field it lacks raises.
         except (KeyError, AttributeError):
-            raise SweepError(f"{what} {key!r} is not a config field (see configs/base.py).") from None
+            fields = flatten(config.to_dict())
+            close = difflib.get_close_matches(key, list(fields), n=1)
+            hint = f"did you mean {close[0]!r}?" if close else "see configs/base.py"
+            raise SweepError(f"{what} {key!r} is not a config field ({hint}).") from None
         except (TypeError, ValueError) as error:
             raise SweepError(f"{what} {key}={value!r}: {error}") from None
 

@@ -105,7 +105,8 @@ def setup(config) -> Run:
         if saved is None and cfg["start_steps"] >= cfg["num_steps"]:
             print(
                 f"warning: start_steps ({cfg['start_steps']}) >= num_steps ({cfg['num_steps']}): every action of "
-                "this run is random and its policy never acts in training; lower --config.start_steps to use it.",
+                "this run is random and its policy never acts in training; for a short trial lower "
+                "--config.start_steps, and --config.eval_episodes (README: a first short run).",
                 flush=True,
             )
         if saved is not None:
