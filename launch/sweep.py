@@ -104,7 +104,8 @@ def _sweep(cells, directory: str) -> int:
         cell.config["threads"] = cell.config["threads"] or 1  # torch's default would take every core.
     threads = max(c.config["threads"] for c in todo)
     try:
-        ray = _start_ray(threads)
+        session = _start_ray(threads)
+        ray = session.__enter__()
     except (ConnectionError, RuntimeError, ValueError, TimeoutError) as error:
         return _fail(f"cannot reach Ray at {_ADDRESS.value or 'a local instance'}: {str(error).splitlines()[0]}")
     except Exception as error:  # noqa: BLE001 - Ray raises a bare Exception when its processes do not start.
@@ -114,7 +115,7 @@ def _sweep(cells, directory: str) -> int:
     try:
         return _run(ray, todo, threads, len(cells) - len(todo), len(cells))
     finally:
-        ray.shutdown()
+        session.__exit__(None, None, None)
 
 
 SWEEP_LOCK = "sweep.lock"  # Held by the driver of <dir> while it runs.
@@ -126,22 +127,39 @@ def _interrupt(signum, frame) -> None:
 
 
 def _start_ray(threads: int):
-    import ray
-
+    """A context manager whose `__enter__` connects to the cluster or starts a local Ray, returning `ray`."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    # Workers import the project by name: the same checkout must sit at this path on every node.
-    # Workers import the project by name, and a user's own loggers or agents by the driver's PYTHONPATH.
+    # Workers import the project by name (the same checkout must sit at this path on every node),
+    # and a user's own loggers or agents by the driver's PYTHONPATH.
     path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
     env = {"PYTHONPATH": path, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
     kwargs = {"runtime_env": {"env_vars": {k: v for k, v in env.items() if v}}, "log_to_driver": False}
     if _ADDRESS.value:
         _probe(_ADDRESS.value)
-        ray.init(address=_ADDRESS.value, **kwargs)
-    else:
-        cpus = os.cpu_count() or 1
-        concurrent = _CONCURRENT.value or max(1, cpus // threads)
-        ray.init(num_cpus=concurrent * threads, include_dashboard=False, **kwargs)
-    return ray
+        return _Cluster(_ADDRESS.value, kwargs)
+    from launch.sweeping.local_ray import LocalRay
+
+    cpus = os.cpu_count() or 1
+    concurrent = _CONCURRENT.value or max(1, cpus // threads)
+    return LocalRay(concurrent * threads, include_dashboard=False, **kwargs)
+
+
+class _Cluster:
+    """An existing Ray cluster, joined for the sweep and left after it."""
+
+    def __init__(self, address: str, kwargs: dict):
+        self._address, self._kwargs = address, kwargs
+
+    def __enter__(self):
+        import ray
+
+        ray.init(address=self._address, **self._kwargs)
+        return ray
+
+    def __exit__(self, *exc) -> None:
+        import ray
+
+        ray.shutdown()
 
 
 def _probe(address: str, timeout: float = 5.0) -> None:

@@ -422,3 +422,58 @@ def test_a_time_limit_shorter_than_a_tasks_own_is_said_per_task(env, time_limit,
     cells = [grid.Cell(env, arm, (0,), "unused", config) for arm in ("sspg", "sac")]
     notes = grid.time_limit_notes(cells)
     assert notes == [] if note is None else (len(notes) == 1 and note in notes[0]), notes
+
+
+@pytest.fixture
+def private_env(tmp_path):
+    """A home and a temporary directory of the test's own, to see what a sweep leaves in them (the
+    temporary one short: Ray's socket paths must fit in 107 bytes)."""
+    import shutil
+    import tempfile
+
+    short = tempfile.mkdtemp(prefix="t-", dir="/tmp")
+    (tmp_path / "home").mkdir()
+    yield {**os.environ, "HOME": str(tmp_path / "home"), "TMPDIR": short}, short
+    shutil.rmtree(short, ignore_errors=True)
+
+
+def _ray_folders(temp: str) -> list[str]:
+    return [name for name in os.listdir(temp) if name.startswith(("sweep-ray-", "ray"))]
+
+
+def test_a_local_sweep_leaves_no_ray_files_behind_and_prints_none_of_rays_notes(tmp_path, private_env):
+    env, temp = private_env
+    overrides = {"num_steps": 100, "eval_every": 100, "checkpoint_every": 100}
+    cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert _ray_folders(temp) == []  # Ray's session folder went with the sweep.
+    assert not (tmp_path / "home" / ".ray").exists()  # Its token lived in the processes' environment only.
+    assert "Token authentication" not in done.stdout + done.stderr and "Started a local Ray" not in done.stderr
+
+
+def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder(tmp_path, private_env):
+    import psutil
+
+    env, temp = private_env
+    overrides = {"num_steps": 50_000, "eval_every": 10_000, "checkpoint_every": 10_000}
+    cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
+    driver = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
+    cell_log = tmp_path / "out" / "dmc_cartpole-swingup" / "sspg" / "seed0" / "metrics" / "train.csv"
+    deadline = time.time() + 300
+    while not cell_log.exists() and time.time() < deadline and driver.poll() is None:
+        time.sleep(0.5)
+    assert cell_log.exists(), "the cell never started"
+    ray_processes = psutil.Process(driver.pid).children(recursive=True)
+    assert any("DashboardAgent" in p.name() for p in ray_processes), [p.name() for p in ray_processes]
+    driver.kill()  # SIGKILL: nothing in the driver runs after it.
+    driver.wait()
+    deadline = time.time() + 60
+    alive = ray_processes
+    while alive and time.time() < deadline:
+        time.sleep(0.5)
+        alive = [p for p in alive if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert alive == [], [p.name() for p in alive]
+    while _ray_folders(temp) and time.time() < deadline:
+        time.sleep(0.5)
+    assert _ray_folders(temp) == []

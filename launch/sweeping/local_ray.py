@@ -1,0 +1,94 @@
+"""A Ray instance for one sweep on this machine, that leaves nothing behind it.
+
+What a plain `ray.init()` leaves (Ray 2.60): `/tmp/ray/session_*` folders, world-writable and
+never removed; `~/.ray/auth_token`, the token of its token authentication, written once and
+kept; and, when the driver is killed (SIGKILL, the OOM killer), Ray's agents
+(`ray::DashboardAgent`, `ray::RuntimeEnvAgent`) running on with nobody to stop them. Here:
+
+- Ray's files go to a fresh folder of their own (`tempfile.mkdtemp`) in the system's temporary
+  directory (`TMPDIR`; /tmp where its path is too long for Ray's sockets), removed when the
+  sweep ends.
+- The token is made for this sweep and handed to Ray's processes in their environment
+  (`RAY_AUTH_TOKEN`), never written to disk; a token or mode of the user's own is kept.
+- A watchdog process (`python -m launch.sweeping.ray_watchdog`), in its own session, notes the
+  driver's descendants while it lives; when the driver ends, however it ends (its end of a pipe
+  closes), the watchdog stops the ones still running and removes the folder.
+
+Ray's servers still listen on every interface: Ray 2.60 has no setting to bind them to the
+loopback address. Each of them checks the sweep's token.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import secrets
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+# Ray's sockets live at <temp>/session_<date>_<time>_<pid>/sockets/plasma_store, about 62 characters
+# below the folder, and a Unix socket's path is at most 107 bytes.
+MAX_TEMP_DIR = 107 - 64
+
+
+def _temp_dir() -> str:
+    """A new folder for Ray in the system's temporary directory, or in /tmp where that one's path is too long."""
+    parent = tempfile.gettempdir()
+    if len(os.path.join(parent, "sweep-ray-xxxxxxxx")) > MAX_TEMP_DIR and os.path.isdir("/tmp"):
+        parent = "/tmp"
+    return tempfile.mkdtemp(prefix="sweep-ray-", dir=parent)
+
+
+class LocalRay:
+    """`with LocalRay(num_cpus, **init_kwargs) as ray:` a local Ray, cleaned up after the block or the driver."""
+
+    def __init__(self, num_cpus: int, **init_kwargs):
+        self._num_cpus = num_cpus
+        self._init_kwargs = init_kwargs
+        self._watchdog: subprocess.Popen | None = None
+        self.temp_dir: str | None = None
+
+    def __enter__(self):
+        import ray
+
+        self.temp_dir = _temp_dir()
+        self._watchdog = subprocess.Popen(
+            [sys.executable, "-m", "launch.sweeping.ray_watchdog", str(os.getpid()), self.temp_dir],
+            stdin=subprocess.PIPE,
+            cwd=ROOT,
+            start_new_session=True,  # Not stopped with the driver by a Ctrl-C or a kill of its group.
+        )
+        if os.environ.get("RAY_AUTH_MODE", "token") != "disabled" and not (
+            os.environ.get("RAY_AUTH_TOKEN") or os.environ.get("RAY_AUTH_TOKEN_PATH")
+        ):
+            os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)  # This sweep's, in its processes' environment.
+        try:
+            # ERROR: Ray's start-up notes (the token authentication it turned on, "Started a local Ray
+            # instance") are not the sweep's output.
+            ray.init(num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **self._init_kwargs)
+        except BaseException:
+            self.close()
+            raise
+        return ray
+
+    def __exit__(self, *exc) -> None:
+        import ray
+
+        try:
+            ray.shutdown()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Tells the watchdog the driver is done: it stops what is left of Ray and removes its folder."""
+        if self._watchdog is not None:
+            self._watchdog.stdin.close()
+            try:
+                self._watchdog.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                pass  # It finishes on its own; the sweep need not wait.
+            self._watchdog = None
