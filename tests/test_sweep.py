@@ -452,18 +452,20 @@ def test_a_local_sweep_leaves_no_ray_files_behind_and_prints_none_of_rays_notes(
     assert "Token authentication" not in done.stdout + done.stderr and "Started a local Ray" not in done.stderr
 
 
-def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder(tmp_path, private_env):
+def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder_and_a_rerun_resumes_its_cell(tmp_path, private_env):
+    """A session's end kills the driver; a later session on the same machine reruns the command and goes on."""
     import psutil
 
     env, temp = private_env
-    overrides = {"num_steps": 50_000, "eval_every": 10_000, "checkpoint_every": 10_000}
+    overrides = {"num_steps": 3000, "eval_every": 500, "checkpoint_every": 200, "threads": 1}
     cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
     driver = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
-    cell_log = tmp_path / "out" / "dmc_cartpole-swingup" / "sspg" / "seed0" / "metrics" / "train.csv"
+    cell = _cell(str(tmp_path / "out"), "dmc:cartpole-swingup", "sspg", 0)
     deadline = time.time() + 300
-    while not cell_log.exists() and time.time() < deadline and driver.poll() is None:
-        time.sleep(0.5)
-    assert cell_log.exists(), "the cell never started"
+    while time.time() < deadline and driver.poll() is None:
+        if checkpoints.list_checkpoints(os.path.join(cell, "checkpoints")):
+            break
+        time.sleep(0.1)
     ray_processes = psutil.Process(driver.pid).children(recursive=True)
     assert any("DashboardAgent" in p.name() for p in ray_processes), [p.name() for p in ray_processes]
     driver.kill()  # SIGKILL: nothing in the driver runs after it.
@@ -477,3 +479,10 @@ def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder(tmp_path, priva
     while _ray_folders(temp) and time.time() < deadline:
         time.sleep(0.5)
     assert _ray_folders(temp) == []
+    assert not os.path.exists(os.path.join(cell, "cell.json"))
+
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
+    assert done.returncode == 0 and "0 finished, 1 to run" in done.stdout, done.stdout + done.stderr
+    assert "Resumed" in open(os.path.join(cell, "log.txt")).read()
+    steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
+    assert steps == list(range(500, 3001, 500))  # From its checkpoint: no evaluation lost or written twice.
