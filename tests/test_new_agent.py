@@ -220,6 +220,25 @@ def _run(project, *args):
     return subprocess.run([sys.executable, *args], cwd=project, capture_output=True, text=True, timeout=300)
 
 
+def _assert_renders(project, workdir: str, out: str) -> None:
+    """`eval/render.py` writes a short video of `workdir`'s latest checkpoint to `out`."""
+    video = _run(
+        project,
+        "eval/render.py",
+        "--ckpt",
+        workdir,
+        "--max-steps",
+        "5",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--out",
+        out,
+    )
+    assert video.returncode == 0 and os.path.getsize(out) > 0, video.stderr
+
+
 def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(project_with_toy, tmp_path):
     project, workdir = project_with_toy, str(tmp_path / "toy-run")
     common = ["launch/run.py", "--config=configs/smoke.py", "--config.agent.name=toy", f"--config.workdir={workdir}"]
@@ -241,23 +260,7 @@ def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(projec
     refused = _run(project, *common, "--config.agent.exploration_noise=-1")
     assert refused.returncode == 2 and "exploration_noise" in refused.stderr.splitlines()[-1]
 
-    out = str(tmp_path / "toy.mp4")
-    video = _run(
-        project,
-        "eval/render.py",
-        "--ckpt",
-        workdir,
-        "--max-steps",
-        "5",
-        "--width",
-        "64",
-        "--height",
-        "48",
-        "--out",
-        out,
-    )
-    assert video.returncode == 0, video.stderr
-    assert os.path.getsize(out) > 0
+    _assert_renders(project, workdir, str(tmp_path / "toy.mp4"))
 
 
 LINES_LOGGER = '''
@@ -334,22 +337,7 @@ def test_a_critic_ensemble_added_from_outside_trains_all_its_critics_resumes_and
     assert resumed.returncode == 0 and "Resumed" in resumed.stdout, resumed.stderr
     refused = _run(project, *common, "--config.agent.target_subset=6")
     assert refused.returncode == 2 and "target_subset" in refused.stderr.splitlines()[-1]
-    out = str(tmp_path / "redq.mp4")
-    video = _run(
-        project,
-        "eval/render.py",
-        "--ckpt",
-        workdir,
-        "--max-steps",
-        "5",
-        "--width",
-        "64",
-        "--height",
-        "48",
-        "--out",
-        out,
-    )
-    assert video.returncode == 0 and os.path.getsize(out) > 0, video.stderr
+    _assert_renders(project, workdir, str(tmp_path / "redq.mp4"))
 
 
 def _checkpoint_tensors(workdir: str, step: int) -> dict:
