@@ -7,8 +7,10 @@ resets continue the environment's own generator, so a seed fixes every episode.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
+import sys
 import warnings
 
 import numpy as np
@@ -33,9 +35,16 @@ def retired(env_id: str) -> bool:
 
 
 def newest_id(env_id: str) -> str | None:
-    """The newest listed version of `env_id`'s task (`Hopper-v3` -> `Hopper-v5`), if there is one."""
+    """The newest registered version of `env_id`'s task that is not retired (`Hopper-v3` -> `Hopper-v5`)."""
+    import gymnasium
+
     name = env_id.rsplit("-v", 1)[0]
-    return next((i for i in listed_ids() if i.rsplit("-v", 1)[0] == name), None)
+    versions = [
+        (spec.version, i)
+        for i, spec in gymnasium.registry.items()
+        if spec.name == name and spec.namespace is None and spec.version is not None and not retired(i)
+    ]
+    return max(versions)[1] if versions else None
 
 
 @functools.cache
@@ -58,12 +67,26 @@ def listed_ids() -> tuple[str, ...]:
     return tuple(sorted(env_id for _, env_id in newest.values() if _trainable(env_id)))
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Sends file descriptor 2 to /dev/null: MuJoCo's compiler prints its warnings there from C."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def _trainable(env_id: str) -> bool:
     """Whether `env_id` can be made here and has bounded Box actions and a vector observation."""
     import gymnasium
 
     try:
-        with warnings.catch_warnings():  # A model's deprecation notes are not the listing's business.
+        with warnings.catch_warnings(), _quiet_stderr():  # A model's deprecation notes are not the listing's.
             warnings.simplefilter("ignore")
             env = gymnasium.make(env_id)
     except Exception:  # noqa: BLE001 - a dependency this machine lacks (Box2D, a shim): not listed.
