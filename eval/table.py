@@ -267,12 +267,11 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
         norm = {e: float(finals[e][best[e]].mean()) for e in envs}
         used = {e: f"{norm[e]:.4g} ({best[e]}'s mean)" for e in envs}
         largest = max(norm.values())
-        noisy = [e for e in envs if _near_zero(finals[e][best[e]], norm[e], largest)]
+        why = {e: _near_zero(finals[e][best[e]], norm[e], largest) for e in envs}
+        noisy = [e for e in envs if why[e]]
         if noisy:
             note = "Left out of the aggregate, where dividing by the best mean would magnify noise: " + "; ".join(
-                f"{e} (best mean {norm[e]:.3g}: not clearly above 0, or under {NEAR_ZERO_FRACTION:.0%} of the "
-                f"largest task's {largest:.3g})"
-                for e in noisy
+                f"{e} (best mean {norm[e]:.3g}, {why[e]})" for e in noisy
             )
             note += ". A reference file's normalising scores (--reference) would keep them."
             envs = [e for e in envs if e not in noisy]
@@ -285,11 +284,16 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
 NEAR_ZERO_FRACTION = 0.01  # A best mean under this fraction of the largest task's is a normaliser near zero.
 
 
-def _near_zero(values: np.ndarray, mean: float, largest: float) -> bool:
-    """Whether a task's best mean is too close to zero to divide by: not above two standard errors of
-    its seeds, or under `NEAR_ZERO_FRACTION` of the largest task's best mean (returns of another scale)."""
+def _near_zero(values: np.ndarray, mean: float, largest: float) -> str:
+    """Why a task's best mean is too close to zero to divide by, or "" where it is not: within two
+    standard errors of zero (its seeds'), or under `NEAR_ZERO_FRACTION` of the largest task's best
+    mean (returns of another scale)."""
     sem = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0
-    return mean <= 2 * sem or mean <= 0 or mean < NEAR_ZERO_FRACTION * largest
+    if mean <= 0 or mean <= 2 * sem:
+        return f"within 2 standard errors ({2 * sem:.3g}) of 0"
+    if mean < NEAR_ZERO_FRACTION * largest:
+        return f"under {NEAR_ZERO_FRACTION:.0%} of the largest task's {largest:.3g}"
+    return ""
 
 
 def _aggregate_lines(envs, finals, norm, used, complete, agents, reference: Reference) -> list[str]:

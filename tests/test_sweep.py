@@ -132,12 +132,13 @@ def test_the_table_holds_the_numbers_of_the_csvs(smoke_sweep, tmp_path):
             assert float(row.group(1)) == pytest.approx(mean, rel=5e-3, abs=1e-3)
             assert float(row.group(2)) <= float(row.group(1)) <= float(row.group(3))
             assert float(row.group(4)) == pytest.approx(iqm, rel=5e-3, abs=1e-3)
-    aggregate = table[table.index("### Aggregate over 2 tasks") :]
-    for agent in agents:
-        normalised = [finals[env, agent] / max(finals[env, a].mean() for a in agents) for env in envs]
-        mean, _ = _by_hand(np.concatenate(normalised))
-        row = re.search(rf"\| {agent} \| 2 x 2 \| (\S+) \[", aggregate)
-        assert float(row.group(1)) == pytest.approx(mean, abs=1e-3)
+    # 300 steps of 2 seeds: each task's best mean is near zero or within its noise, so no aggregate
+    # divides by it (the arithmetic of one is tests/test_table.py's).
+    (line,) = [line for line in table.splitlines() if line.startswith("No aggregate")]
+    assert "dividing by the best mean would magnify noise" in line
+    for env in envs:
+        best = max(finals[env, a].mean() for a in agents)
+        assert f"{env} (best mean {best:.3g}, " in line
 
 
 def test_a_rerun_leaves_finished_cells_untouched(smoke_sweep):

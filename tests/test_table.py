@@ -164,8 +164,8 @@ def test_table_refuses_an_unknown_baseline_and_a_missing_reference(tmp_path, cap
 @pytest.mark.parametrize(
     "tiny,fragment",
     [
-        ([0.004, 0.0041, 0.0039, 0.004, 0.0042], "dmc:c-run (best mean 0.00404: not clearly above 0, or under 1%"),
-        ([-3.0, 1.0, 2.0, -1.0, 0.5], "dmc:c-run (best mean"),  # Indistinguishable from zero.
+        ([0.004, 0.0041, 0.0039, 0.004, 0.0042], "dmc:c-run (best mean 0.00404, under 1% of the largest task's 920)"),
+        ([-3.0, 1.0, 2.0, -1.0, 0.5], "dmc:c-run (best mean -0.072, within 2 standard errors (1.26) of 0)"),
     ],
 )
 def test_an_aggregate_leaves_out_a_task_whose_normaliser_is_near_zero(tmp_path, tiny, fragment):
@@ -180,3 +180,6 @@ def test_an_aggregate_leaves_out_a_task_whose_normaliser_is_near_zero(tmp_path, 
     assert "### Aggregate over 2 tasks (returns divided by the best agent's mean on each task" in text
     assert "Left out of the aggregate, where dividing by the best mean would magnify noise: " + fragment in text
     assert "Normalised by: dmc:a-run 920 (sspg's mean), dmc:b-run 650 (sac's mean)." in text
+    # The two tasks left, each divided by its best mean: sspg's seeds x/920 on a-run, x/650 on b-run.
+    scores = np.concatenate([np.array(SSPG["dmc:a-run"]) / 920, np.array(SSPG["dmc:b-run"]) / 650])
+    assert f"| sspg | 2 x 5 | {scores.mean():.3f} [" in text
