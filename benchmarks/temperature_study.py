@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eval.table import REPS, _at, mean_difference, verdict
+from eval.table import REPS, _at, mean_difference, precision_of, verdict
 
 LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
 QUESTIONS = (
@@ -60,13 +60,17 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
     lines = [header, "|---|---|---|---|---|---|"]
     verdicts: dict[str, dict[str, list[str]]] = {q: {} for q, _ in QUESTIONS}
     shares, pending = [], set()
+    crossed = False
     for env in envs:
         arms, row = scores[env], [env]
         for question, (sspg, sac) in QUESTIONS:
             if sspg in arms and sac in arms:
                 d = mean_difference(arms[sspg], arms[sac])
-                row.append(_diff(d))
-                verdicts[question].setdefault(verdict(d[1], d[2]), []).append(f"{env.split(':')[-1]} ({d[0]:+.0f})")
+                across = _across(groups, env, sspg, sac)
+                crossed |= bool(across)
+                row.append(_diff(d) + (f" ({across[2:]})" if across else ""))
+                clause = f"{env.split(':')[-1]} ({d[0]:+.0f}{across})"
+                verdicts[question].setdefault(verdict(d[1], d[2]), []).append(clause)
             else:
                 row.append("-")
                 pending.update(a for a in (sspg, sac) if a not in arms)
@@ -86,9 +90,21 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
     lines.append(_aggregate_row(scores, envs, norm))
     lines.append("")
     lines.append(_reading(verdicts, shares, scores, envs, norm, step))
+    if crossed:
+        lines.append(
+            "\nA difference marked with two precisions (`bfloat16 against float32`) compares cells that trained in "
+            "different precisions; "
+            "`sac-float32` on cartpole-swingup measures what the precision alone does to a result."
+        )
     if pending:
         lines.append(f"\nArms not yet at {step} steps on every task: {', '.join(sorted(pending))}.")
     return "\n".join(lines) + "\n"
+
+
+def _across(groups, env: str, a: str, b: str) -> str:
+    """`", <a's precision> against <b's>"` where the two arms trained in different precisions on `env`, else ""."""
+    ours, theirs = precision_of(groups, env, a), precision_of(groups, env, b)
+    return f", {ours} against {theirs}" if ours != theirs else ""
 
 
 def _pairs(scores, envs, a: str, b: str):

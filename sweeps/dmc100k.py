@@ -19,6 +19,10 @@ the finished bfloat16 cells are reused as they ran, and tables say which precisi
 in. `sac-float32` is the precision control: `sac` again in float32 on cartpole-swingup, whose
 difference from the bfloat16 `sac` cell measures what the precision alone does to a result
 (`--sweep.envs="('dmc:cartpole-swingup',)" --sweep.agents="('sac-float32',)"`).
+
+Cost, measured: the first two float32 cells (`sac-fixed` on ball_in_cup-catch and cartpole-swingup,
+compiled update, one thread each, two at a time) took 7116 s and 7281 s on a 2-core Xeon (Ice
+Lake, AVX-512), about 2 hours a cell, with the test suite running beside them for part of it.
 """
 
 from ml_collections import config_dict
