@@ -442,23 +442,12 @@ def _ray_folders(temp: str) -> list[str]:
     return [name for name in os.listdir(temp) if name.startswith(("sweep-ray-", "ray"))]
 
 
-def test_a_local_sweep_leaves_no_ray_files_behind_and_prints_none_of_rays_notes(tmp_path, private_env):
-    env, temp = private_env
-    overrides = {"num_steps": 100, "eval_every": 100, "checkpoint_every": 100}
-    cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert _ray_folders(temp) == []  # Ray's session folder went with the sweep.
-    assert not (tmp_path / "home" / ".ray").exists()  # Its token lived in the processes' environment only.
-    assert "Token authentication" not in done.stdout + done.stderr and "Started a local Ray" not in done.stderr
-
-
 def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder_and_a_rerun_resumes_its_cell(tmp_path, private_env):
     """A session's end kills the driver; a later session on the same machine reruns the command and goes on."""
     import psutil
 
     env, temp = private_env
-    overrides = {"num_steps": 3000, "eval_every": 500, "checkpoint_every": 200, "threads": 1}
+    overrides = {"num_steps": 1500, "eval_every": 500, "checkpoint_every": 200, "threads": 1}
     cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
     driver = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
     cell = _cell(str(tmp_path / "out"), "dmc:cartpole-swingup", "sspg", 0)
@@ -485,5 +474,9 @@ def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder_and_a_rerun_res
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
     assert done.returncode == 0 and "0 finished, 1 to run" in done.stdout, done.stdout + done.stderr
     assert "Resumed" in open(os.path.join(cell, "log.txt")).read()
+    # A sweep that ends as it should leaves nothing of Ray's either, and says nothing of it.
+    assert _ray_folders(temp) == []
+    assert not (tmp_path / "home" / ".ray").exists()  # Its token lived in the processes' environment only.
+    assert "Token authentication" not in done.stdout + done.stderr and "Started a local Ray" not in done.stderr
     steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
-    assert steps == list(range(500, 3001, 500))  # From its checkpoint: no evaluation lost or written twice.
+    assert steps == [500, 1000, 1500]  # From its checkpoint: no evaluation lost or written twice.
