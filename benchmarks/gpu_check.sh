@@ -13,8 +13,9 @@
 #    timing) for K = 1, 5, 20 seeds, float32 and bfloat16, eager, one compiled graph and CUDA graphs,
 #    against the compiled update on this machine's CPU in the same rounds; then whole training steps
 #    (benchmarks/throughput.py) on the device.
-# Each step has its own time limit, so a slow one leaves the rest of the log; the log names each step's
-# exit status, and the script exits 1 if any step failed.
+# Each step has its own time limit (together 480 s where the Python already has what it needs; a venv
+# to install adds up to 10 minutes), so a slow one leaves the rest of the log; the log names each
+# step's exit status, and the script exits 1 if any step failed.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 
@@ -62,25 +63,25 @@ if [[ $DEVICE == cuda ]]; then
   export MUJOCO_GL=${MUJOCO_GL:-egl}
   nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader 2>&1 | tee -a "$LOG"
 fi
-step versions 60 "$PY" -c "import torch; print('torch', torch.__version__, 'cuda', torch.version.cuda, \
+step versions 30 "$PY" -c "import torch; print('torch', torch.__version__, 'cuda', torch.version.cuda, \
 'available', torch.cuda.is_available(), torch.cuda.get_device_name(0) if torch.cuda.is_available() else '')"
 
 RUN=$WORK/run
 if [[ $DEVICE == cuda ]]; then STEPS=(400 800); else STEPS=(200 400); fi
 common=(--config=configs/smoke.py "--config.device=$DEVICE" "--config.workdir=$RUN" --config.checkpoint_every=200
   --config.eval_every=200)
-step train 180 "$PY" launch/run.py "${common[@]}" "--config.num_steps=${STEPS[0]}"
-step resume 180 "$PY" launch/run.py "${common[@]}" "--config.num_steps=${STEPS[1]}"
+step train 60 "$PY" launch/run.py "${common[@]}" "--config.num_steps=${STEPS[0]}"
+step resume 60 "$PY" launch/run.py "${common[@]}" "--config.num_steps=${STEPS[1]}"
 if ! grep -q "Resumed" "$LOG"; then say "resume: no 'Resumed' line"; FAILED=1; fi
-step render 120 "$PY" eval/render.py --ckpt "$RUN" --out "$WORK/smoke.mp4" --max-steps 50 --width 160 --height 120
+step render 45 "$PY" eval/render.py --ckpt "$RUN" --out "$WORK/smoke.mp4" --max-steps 50 --width 160 --height 120
 if [[ -s $WORK/smoke.mp4 ]]; then say "render: $(stat -c %s "$WORK/smoke.mp4") bytes of MP4"; else FAILED=1; fi
 
 if [[ $DEVICE == cuda ]]; then
-  groups=(1:float32 1:float32:graph 1:float32:cudagraphs 5:float32:graph 20:float32:graph 1:bfloat16:graph
-    20:bfloat16:graph 1:float32:graph@cpu 20:float32:graph@cpu)
-  step update_speed 300 "$PY" benchmarks/update_speed.py --device cuda --threads "$(nproc)" --groups "${groups[@]}" \
+  groups=(1:float32 1:float32:graph 1:float32:cudagraphs 5:float32:graph 20:float32:graph 20:bfloat16:graph
+    1:float32:graph@cpu)
+  step update_speed 210 "$PY" benchmarks/update_speed.py --device cuda --threads "$(nproc)" --groups "${groups[@]}" \
     --updates 50 --rounds 6
-  step throughput 150 "$PY" benchmarks/throughput.py --device cuda --threads "$(nproc)" --no-sb3 \
+  step throughput 75 "$PY" benchmarks/throughput.py --device cuda --threads "$(nproc)" --no-sb3 \
     --tasks dmc:walker-walk --groups 1:float32 20:float32 --warmup 500 --chunk 100 --rounds 4
 else
   step update_speed 240 "$PY" benchmarks/update_speed.py --device cpu --threads 1 --groups 1:float32 2:float32@cpu \

@@ -153,3 +153,16 @@ def smoke_run_with_a_checkpoint(root: str, workdir):
     while not checkpoints.list_checkpoints(os.path.join(str(workdir), "checkpoints")) and time.time() < deadline:
         time.sleep(0.2)
     return proc
+
+
+def sweep_in_process(*args: str) -> int:
+    """`launch/sweep.py` with `args` run in this process (where a test has faked what it calls); its exit code."""
+    from absl import flags
+
+    from launch import sweep
+
+    flags.FLAGS(["sweep.py", *args])
+    try:
+        return sweep.main(["sweep.py"])
+    finally:
+        flags.FLAGS.unparse_flags()

@@ -22,7 +22,7 @@ from launch.training import checkpoints
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError, resolve_config
 from launch.training.train import train
-from tests.fakes import save_edited_checkpoint, smoke_config
+from tests.fakes import save_edited_checkpoint, smoke_config, sweep_in_process
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -125,10 +125,6 @@ def test_a_sweeps_device_and_its_gpu_request_must_agree(device, gpus, fragment):
 
 
 def test_a_gpu_sweep_without_gpus_per_cell_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
-    from absl import flags
-
-    from launch import sweep
-
     _fake_gpus(monkeypatch)
     path = tmp_path / "sweep.py"
     path.write_text(
@@ -136,11 +132,7 @@ def test_a_gpu_sweep_without_gpus_per_cell_is_one_line_and_writes_nothing(tmp_pa
         "{'base': 'configs/smoke.py', 'envs': ['dmc:cartpole-swingup'], 'agents': ['sac'], 'seeds': [0], "
         "'overrides': {'device': 'cuda'}})\n"
     )
-    flags.FLAGS(["sweep.py", f"--sweep={path}", f"--dir={tmp_path / 'out'}"])
-    try:
-        code = sweep.main(["sweep.py"])
-    finally:
-        flags.FLAGS.unparse_flags()
+    code = sweep_in_process(f"--sweep={path}", f"--dir={tmp_path / 'out'}")
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--gpus_per_cell is 0" in err[0], err
     assert not (tmp_path / "out").exists()

@@ -15,7 +15,7 @@ import torch
 
 from launch.training import checkpoints
 from launch.training.train import train
-from tests.fakes import smoke_config
+from tests.fakes import smoke_config, sweep_in_process
 
 # Sweeps start a local Ray each: these files run on one test worker, never two Rays at once.
 pytestmark = pytest.mark.xdist_group("ray")
@@ -332,19 +332,13 @@ def test_a_dir_of_another_sweep_and_an_unreachable_cluster_are_refused(smoke_swe
 
 
 def test_a_local_ray_that_does_not_start_is_one_line_and_runs_nothing(tmp_path, monkeypatch, capsys):
-    from absl import flags
-
     from launch import sweep
 
     def no_ray(threads):  # What ray.init raises when its processes time out on a loaded machine.
         raise Exception("The current node timed out during startup. This could happen because some of the raylet\n...")
 
     monkeypatch.setattr(sweep, "_start_ray", no_ray)
-    flags.FLAGS(["sweep.py", f"--sweep={_sweep_file(tmp_path)}", f"--dir={tmp_path / 'out'}"])
-    try:
-        code = sweep.main(["sweep.py"])
-    finally:
-        flags.FLAGS.unparse_flags()
+    code = sweep_in_process(f"--sweep={_sweep_file(tmp_path)}", f"--dir={tmp_path / 'out'}")
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1, err
     assert err[0].startswith("error: cannot start Ray: The current node timed out during startup.")

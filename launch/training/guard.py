@@ -53,13 +53,13 @@ class FinitenessGuard:
         """
         if metrics and metrics is not self._seen:
             self._seen = metrics
-            values, names, seeds = self._flatten(metrics)
+            values, layout = self._flatten(metrics)
             if self._read_every == 1:
-                self._report(values, names, seeds, step)
+                self._report(values, layout, step)
                 return
-            if self._held is not None and self._held.names != names:
+            if self._held is not None and self._held.layout != layout:
                 self.read()  # Another set of metrics (an agent's alternate update): read the ones held first.
-            self._held = self._held or _Held(values, names, seeds)
+            self._held = self._held or _Held(values, layout)
             self._held.add(values, step)
         if self._held is not None and (now or self._held.count >= self._read_every):
             self.read()
@@ -72,23 +72,25 @@ class FinitenessGuard:
         read = torch.cat([held.flags.long(), held.steps]).tolist()  # The one wait for the device.
         flags, steps = read[:2], read[2:]
         for i in sorted((i for i in (0, 1) if flags[i]), key=steps.__getitem__):  # In the order they happened.
-            self._report(held.values[i], held.names, held.seeds, steps[i])
+            self._report(held.values[i], held.layout, steps[i])
 
     @staticmethod
-    def _flatten(metrics: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, tuple[str, ...], tuple[int, ...]]:
-        """Every metric in one float tensor, with each entry's name and seed index."""
+    def _flatten(metrics: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, tuple[tuple[str, int], ...]]:
+        """Every metric in one float tensor, and its layout: each metric's name and entry count."""
         # Each [K] (or a number); on the device of the first tensor, so CUDA metrics, CPU tensors and
         # numbers mix (one copy per CPU metric on a GPU run).
         device = next((v.device for v in metrics.values() if isinstance(v, torch.Tensor)), torch.device("cpu"))
         raw = [torch.as_tensor(v, device=device).detach().reshape(-1) for v in metrics.values()]
-        names = tuple(name for name, v in zip(metrics, raw) for _ in range(v.numel()))
-        seeds = tuple(k for v in raw for k in range(v.numel()))
-        return torch.cat([v.float() for v in raw]), names, seeds
+        layout = tuple((name, v.numel()) for name, v in zip(metrics, raw))
+        return torch.cat([v.float() for v in raw]), layout
 
-    def _report(self, values: torch.Tensor, names, seeds, step: int) -> None:
+    def _report(self, values: torch.Tensor, layout, step: int) -> None:
         largest = values.abs().max().item()  # NaN propagates through max: one read checks all.
         if math.isfinite(largest) and largest <= DIVERGING:
             return
+        # Each entry's name and seed index, spelled out only for a value worth reporting.
+        names = [name for name, n in layout for _ in range(n)]
+        seeds = [k for _, n in layout for k in range(n)]
         of_seed = lambda i: f" of seed {self._seeds[seeds[i]]}" if len(self._seeds) > 1 else ""  # noqa: E731
         if not math.isfinite(largest):
             i = next(i for i, v in enumerate(values.tolist()) if not math.isfinite(v))
@@ -121,8 +123,8 @@ class FinitenessGuard:
 class _Held:
     """Updates checked on the device: the first non-finite one and the first diverging one, with their steps."""
 
-    def __init__(self, values: torch.Tensor, names: tuple[str, ...], seeds: tuple[int, ...]):
-        self.names, self.seeds, self.count = names, seeds, 0
+    def __init__(self, values: torch.Tensor, layout: tuple[tuple[str, int], ...]):
+        self.layout, self.count = layout, 0
         self.values = torch.zeros((2, *values.shape), dtype=values.dtype, device=values.device)
         self.steps = torch.zeros(2, dtype=torch.int64, device=values.device)
         self.flags = torch.zeros(2, dtype=torch.bool, device=values.device)  # [any non-finite, any diverging]
