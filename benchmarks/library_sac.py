@@ -24,6 +24,8 @@ def make(sac_class, env, warmup: int, total: int, **kwargs):
     Replay fills with random actions for `warmup` steps and 5 updates follow, as for our agent, so
     first-update costs (sbx's JAX compile of its update) fall outside the timing.
     """
+    from stable_baselines3.common.logger import Logger  # sbx's venv has SB3 too: sbx is built on it.
+
     model = sac_class(
         "MlpPolicy",
         env,
@@ -37,6 +39,8 @@ def make(sac_class, env, warmup: int, total: int, **kwargs):
         verbose=0,
         **kwargs,
     )
+    # SB3 otherwise makes a new log folder in the temporary directory at every `learn` call.
+    model.set_logger(Logger(folder=None, output_formats=[]))
     model.learn(total_timesteps=warmup + 5)
     return lambda steps: model.learn(total_timesteps=steps, reset_num_timesteps=False)
 

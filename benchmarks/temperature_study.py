@@ -7,15 +7,20 @@ step budget with its 95% bootstrap interval (seeds resampled within each arm, `e
   (c) how much of round 2's gap (`sac - sspg-fixed`, SSPG with the authors' fixed alpha against SAC as
       shipped) the learned temperature closes: `sspg - sspg-fixed`, and its share of that gap.
 A question whose arms are not all there yet (cells in progress) is left out and named.
+
+Where cells of different precisions meet in a difference, the precision control answers what the
+precision alone does: `sac-float32 - sac`, the same agent and protocol in float32 and bfloat16
+(`precision_control`); an interval that excludes zero makes every cross-precision difference confounded.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from eval.table import REPS, _at, mean_difference, precision_of, verdict
+from eval.table import MIN_SEEDS, REPS, _at, mean_difference, precision_of, verdict
 
 LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
+CONTROL = ("sac-float32", "sac")  # The precision control: sac in float32 against sac as the study ran it.
 QUESTIONS = (
     ("(a) learned alpha: sspg - sac", LEARNED),
     ("(b) fixed alpha 0.2: sspg-fixed - sac-fixed", FIXED),
@@ -93,12 +98,41 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
     if crossed:
         lines.append(
             "\nA difference marked with two precisions (`bfloat16 against float32`) compares cells that trained in "
-            "different precisions; "
-            "`sac-float32` on cartpole-swingup measures what the precision alone does to a result."
+            "different precisions. " + precision_control(groups, step)
         )
     if pending:
         lines.append(f"\nArms not yet at {step} steps on every task: {', '.join(sorted(pending))}.")
     return "\n".join(lines) + "\n"
+
+
+def precision_control(groups, step: int) -> str:
+    """The control's verdict at `step`: `sac-float32 - sac` per task where both ran, or that it has not yet run."""
+    sentences = []
+    for env in sorted({env for env, arm in groups if arm == CONTROL[0]}):
+        a, b = (_at(groups.get((env, arm), []), step) for arm in CONTROL)
+        if len(a) < MIN_SEEDS or len(b) < MIN_SEEDS:
+            continue
+        d = mean_difference(a, b)
+        precisions = f"{precision_of(groups, env, CONTROL[0])} against {precision_of(groups, env, CONTROL[1])}"
+        task = env.split(":")[-1]
+        if verdict(d[1], d[2]) == "cannot tell apart":
+            sentences.append(
+                f"The precision control on {task}, `{CONTROL[0]} - {CONTROL[1]}` ({precisions}), is {_diff(d)}: "
+                "no effect of the precision alone is seen, so the cross-precision differences are read as they "
+                f"stand, within that interval's width ({d[2] - d[1]:.0f})."
+            )
+        else:
+            sentences.append(
+                f"The precision control on {task}, `{CONTROL[0]} - {CONTROL[1]}` ({precisions}), is {_diff(d)}: "
+                "**the precision alone moves a result, so every cross-precision difference here is confounded** "
+                "and answers nothing until both of its arms run in one precision."
+            )
+    if not sentences:
+        return (
+            f"The precision control (`{CONTROL[0]}` on cartpole-swingup, against the bfloat16 `{CONTROL[1]}`) "
+            f"is not at {step} steps yet: read these as possibly confounded."
+        )
+    return " ".join(sentences)
 
 
 def _across(groups, env: str, a: str, b: str) -> str:

@@ -75,3 +75,40 @@ def test_a_difference_across_precisions_is_marked_in_the_table_and_the_reading()
     assert cells[1].endswith("cannot tell apart (bfloat16 against float32)") and "against" not in cells[0]
     assert "sspg-fixed is indistinguishable from sac-fixed on cartpole-swingup (-5, bfloat16 against float32)" in text
     assert "compares cells that trained in different precisions" in text
+
+
+def _with(precision, *returns):
+    return [{**s, "precision": precision} for s in _seeds(*returns)]
+
+
+CROSSED = {  # (b) crosses precisions: the control decides how it reads.
+    ("dmc:cartpole-swingup", "sspg-fixed"): _with("bfloat16", 800, 810, 790),
+    ("dmc:cartpole-swingup", "sac-fixed"): _with("float32", 805, 815, 795),
+}
+
+
+def test_the_precision_control_not_yet_run_leaves_crossed_differences_possibly_confounded():
+    assert "not at 100000 steps yet: read these as possibly confounded" in study(CROSSED, STEP)
+
+
+def test_a_precision_control_whose_interval_holds_zero_lets_crossed_differences_stand():
+    groups = {
+        **CROSSED,
+        ("dmc:cartpole-swingup", "sac"): _with("bfloat16", 800, 820, 780, 810, 790),
+        ("dmc:cartpole-swingup", "sac-float32"): _with("float32", 805, 815, 785, 800, 795),
+    }
+    text = study(groups, STEP)
+    assert "The precision control on cartpole-swingup, `sac-float32 - sac` (float32 against bfloat16), is +0.0" in text
+    assert "cannot tell apart: no effect of the precision alone is seen" in text
+    assert "confounded" not in text
+
+
+def test_a_precision_control_whose_interval_excludes_zero_marks_crossed_differences_confounded():
+    groups = {
+        **CROSSED,
+        ("dmc:cartpole-swingup", "sac"): _with("bfloat16", 800, 810, 790),
+        ("dmc:cartpole-swingup", "sac-float32"): _with("float32", 500, 510, 490),
+    }
+    text = study(groups, STEP)
+    assert "is -300.0 [" in text and "]: behind: **the precision alone moves a result" in text
+    assert "every cross-precision difference here is confounded" in text
