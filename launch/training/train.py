@@ -199,11 +199,15 @@ def train(config) -> dict[str, Any]:
       A summary: workdir, steps, episodes (per seed), the last checkpoint, the last evaluation (a row per
       seed), whether it was interrupted.
     """
-    run = setup(config)
+    threads = torch.get_num_threads()  # A run's `threads` is its own: an in-process caller gets its count back.
     try:
-        return _Trainer(run).train()
+        run = setup(config)
+        try:
+            return _Trainer(run).train()
+        finally:
+            run.close()
     finally:
-        run.close()
+        torch.set_num_threads(threads)
 
 
 class _Trainer:
