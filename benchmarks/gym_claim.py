@@ -3,8 +3,9 @@
 The paper claims SSPG "performs comparably or outperforms SAC in all environments". Here that is
 a verdict per task from the 95% bootstrap interval of an SSPG arm's mean evaluation return minus
 SAC's (`eval.table.results`): the claim holds for an arm when it is behind on no task, and is
-not decided while a task has no verdict yet. The paper's own metric, the return of the last
-training episode, is set beside its Table 1 (Gym v2) with that caveat.
+not decided while a task has no verdict yet. Where an arm is behind, `behind_reasons` says what
+its learner logs against SAC's on that task (no per-task tuning follows from it). The paper's own
+metric, the return of the last training episode, is set beside its Table 1 (Gym v2) with that caveat.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import os
 
 import numpy as np
 
+from benchmarks.learner_stats import LearnerStats
 from eval.table import Published, results, verdict
 
 SSPG_ARMS = ("sspg", "sspg-fixed")
@@ -42,6 +44,57 @@ def claim(groups, step: int, tasks: int, baseline: str = "sac", arms=SSPG_ARMS) 
                 f"all {tasks} tasks."
             )
     return " ".join(sentences)
+
+
+def behind_reasons(
+    groups, stats: dict[tuple[str, str], LearnerStats], step: int, baseline: str = "sac", arms=SSPG_ARMS
+) -> str:
+    """A sentence per task and arm behind `baseline` at `step`: its learner's logs against the baseline's.
+
+    The sentence leads with the first of these that sets the arm apart (thresholds: a factor of 2 and
+    half a nat, half the log-std entries), then gives all four: a temperature that holds it nearer
+    random (alpha above twice the baseline's and entropy half a nat above), a log-std at its upper
+    bound, a Q on another scale (a factor of 2 either way), or none of them.
+    """
+    sentences = []
+    for task in results(groups, [step], baseline):
+        name = task.env.split(":")[-1]
+        for arm in arms:
+            if arm not in task.differences or verdict(*task.differences[arm][1:]) != "behind":
+                continue
+            behind = f"On {name}, {arm} is behind {baseline} by {-task.differences[arm][0]:.0f}"
+            ours, theirs = stats.get((task.env, arm)), stats.get((task.env, baseline))
+            if ours is None or theirs is None:
+                sentences.append(f"{behind}; its learner logs do not reach {step} steps.")
+                continue
+            sentences.append(f"{behind}: {_why(ours, theirs)}; {_against(ours, theirs, baseline)}.")
+    return " ".join(sentences)
+
+
+def _why(ours: LearnerStats, theirs: LearnerStats) -> str:
+    if ours.alpha > 2 * theirs.alpha and ours.entropy > theirs.entropy + 0.5:
+        return "its temperature holds it nearer random than SAC's"
+    if ours.log_std_at_max > 0.5:
+        return "its log-std sits at its upper bound"
+    if ours.q > 0 < theirs.q and not 0.5 <= ours.q / theirs.q <= 2:
+        return f"its Q is on another scale ({ours.q / theirs.q:.2g}x SAC's)"
+    return "none of alpha, entropy, log-std or Q sets it apart from SAC"
+
+
+def _against(ours: LearnerStats, theirs: LearnerStats, baseline: str) -> str:
+    """Alpha (learned or fixed), entropy (against its target), log-std at bound and Q: the arm's, then SAC's."""
+
+    def entropy(st: LearnerStats) -> str:
+        return f"{st.entropy:.2f}" + ("" if st.target is None else f" (target {st.target:g})")
+
+    def alpha(st: LearnerStats) -> str:
+        return f"{st.alpha:.3g}" + (" fixed" if st.target is None else " learned")
+
+    return (
+        f"alpha {alpha(ours)} against {baseline}'s {alpha(theirs)}, entropy {entropy(ours)} against {entropy(theirs)}, "
+        f"log-std at bound {ours.log_std_at_max:.2f} against {theirs.log_std_at_max:.2f}, Q {ours.q:.0f} against "
+        f"{theirs.q:.0f}"
+    )
 
 
 def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[str, np.ndarray]]:

@@ -311,6 +311,8 @@ def _sweep_tables(names: tuple[str, ...], flags: list[str], out: str) -> tuple[s
 
 def _dmc100k() -> list[str]:
     """The DMC-100k table, from the sweeps' logs: how far the campaign is, and eval/table.py's page."""
+    from benchmarks.learner_stats import learner_stats
+
     heading = (
         "## DMC-100k: SSPG against SAC, each with a learned and a fixed temperature, and the authors' SSPG "
         "(6 tasks x 5 seeds, 100k steps)\n"
@@ -341,12 +343,21 @@ def _dmc100k() -> list[str]:
     if page is None:
         return [heading, protocol, status]
     figure = "![DMC-100k curves](benchmarks/results/dmc100k/results.png)\n"
-    return [heading, protocol, status, page, figure, _temperature(dirs), _learners(dirs, 100_000)]
+    return [
+        heading,
+        protocol,
+        status,
+        page,
+        figure,
+        _temperature(dirs),
+        _learners(learner_stats(dirs, 100_000), 100_000),
+    ]
 
 
 def _gym(name: str) -> list[str]:
     """A Gymnasium table (the paper's claim) at its sweep's budget, from its logs, as DMC-100k's."""
-    from benchmarks.gym_claim import SSPG_ARMS, claim, last_training_returns, training_table
+    from benchmarks.gym_claim import SSPG_ARMS, behind_reasons, claim, last_training_returns, training_table
+    from benchmarks.learner_stats import learner_stats
     from eval.plot import agent_label, find_runs, load_groups
     from eval.table import load_reference
     from launch.sweeping.grid import load_python_file
@@ -379,9 +390,16 @@ def _gym(name: str) -> list[str]:
     if page is None:
         return [heading, protocol, status]
     groups = load_groups(find_runs(dirs))
+    stats = learner_stats(dirs, steps)
     reading = f"The paper's claim, by the same intervals at {budget} steps: " + (
         claim(groups, steps, len(sweep.envs)) or "no arm has a verdict yet."
     )
+    reasons = behind_reasons(groups, stats, steps)
+    if reasons:
+        reading += (
+            "\n\nWhere an arm is behind, what its learner logs at the last training episode (means over seeds): "
+            + reasons
+        )
     paper = load_reference(os.path.join(ROOT, GYM_REFERENCE)).training
     returns = last_training_returns(find_runs(dirs), steps, agent_label)
     arms = [a for a in (*SSPG_ARMS, "sac") if any(a in v for v in returns.values())]
@@ -393,7 +411,7 @@ def _gym(name: str) -> list[str]:
         + training_table(returns, paper[0] if paper else None, arms)
     )
     figure = f"![Gymnasium curves](benchmarks/results/{name}/results.png)\n"
-    return [heading, protocol, status, page, figure, reading + "\n", training, _learners(dirs, steps)]
+    return [heading, protocol, status, page, figure, reading + "\n", training, _learners(stats, steps)]
 
 
 def _temperature(dirs: list[str], step: int = 100_000) -> str:
@@ -411,37 +429,15 @@ def _temperature(dirs: list[str], step: int = 100_000) -> str:
     )
 
 
-def _learners(dirs: list[str], step: int) -> str:
-    """What each agent's learner reports at `step` (train.csv), beside the entropy of a uniform policy.
+def _learners(stats, step: int) -> str:
+    """What each agent's learner reports at `step` (`learner_stats`), beside the entropy of a uniform policy.
 
     A policy whose entropy stays at the uniform maximum (A x log 2 on [-1, 1]^A) has not left random
     actions: with a fixed alpha of 0.2, `alpha * H` per step is then of the order of a DMC step's reward.
     """
     import math
 
-    import numpy as np
-
-    import environments
-    from eval.plot import agent_label, find_runs
-    from launch.loggers import read_rows
-    from launch.training.resolve import read_config_json
-
-    rows: dict[tuple[str, str], list[dict]] = {}
-    gaussian = set()  # Agents whose reported entropy is the pre-tanh Gaussian's, which A log 2 does not bound.
-    targets: dict[tuple[str, str], float | None] = {}  # A tuned alpha's target entropy (None: -|A|).
-    for run in find_runs(dirs):
-        config = read_config_json(run)
-        _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
-        last = [r for r in train if int(float(r["step"])) <= step]
-        # A seed that reached `step`: its last episode (at most 1000 steps) ends within 1000 of it.
-        if config and last and int(float(last[-1]["step"])) >= step - 1000:
-            key = (config["env"], agent_label(config))
-            rows.setdefault(key, []).append(last[-1])
-            if config["agent"].get("entropy_estimator") == "gaussian":
-                gaussian.add(agent_label(config))
-            if config["agent"].get("tune_alpha"):
-                targets[key] = config["agent"].get("target_entropy")
-    if not rows:
+    if not stats:
         return ""
     lines = [
         f"What the learners report at the last training episode before {step} steps (train.csv, mean over "
@@ -453,34 +449,23 @@ def _learners(dirs: list[str], step: int) -> str:
         "log-std at bound | max abs mu | Q |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    near_uniform = []
-    dims = {env: environments.make(env, seed=0).action_spec().shape[0] for env, _ in rows}
-    uniforms = {env: a * math.log(2) for env, a in dims.items()}
-
-    def mean(seeds: list[dict], key: str) -> float:
-        values = [float(r[key]) for r in seeds if r.get(key) not in (None, "")]
-        return float(np.mean(values)) if values else math.nan
-
-    for (env, agent), seeds in sorted(rows.items()):
-        entropy, uniform = mean(seeds, "entropy"), uniforms[env]
+    near_uniform, gaussian = [], sorted({agent for (_, agent), st in stats.items() if st.gaussian})
+    for (env, agent), st in sorted(stats.items()):
         below = "-"
-        if agent not in gaussian:
-            gap = uniform - entropy  # In nats; a differential entropy can be negative, so no ratio.
+        if not st.gaussian:
+            gap = st.uniform_entropy - st.entropy  # In nats; a differential entropy can be negative, so no ratio.
             below = f"{gap:.2f}"
-            if gap <= 0.05 * uniform:
+            if gap <= 0.05 * st.uniform_entropy:
                 near_uniform.append(f"{agent} on {env.removeprefix('dmc:')} ({gap:.2f} nats below)")
         extra = " | ".join(
-            "-" if math.isnan(v) else f"{v:{f}}"
-            for v, f in ((mean(seeds, "log_std_at_max"), ".2f"), (mean(seeds, "mu_abs_max"), ".3g"))
+            "-" if math.isnan(v) else f"{v:{f}}" for v, f in ((st.log_std_at_max, ".2f"), (st.mu_abs_max, ".3g"))
         )
         target, above = "-", "-"
-        if (env, agent) in targets:
-            goal = targets[env, agent]
-            goal = -dims[env] if goal is None else goal
-            target, above = f"{goal:g}", f"{entropy - goal:+.2f}"
+        if st.target is not None:
+            target, above = f"{st.target:g}", f"{st.entropy - st.target:+.2f}"
         lines.append(
-            f"| {env} | {agent} | {len(seeds)} | {mean(seeds, 'alpha'):.3g} | {entropy:.2f} | {target} | {above} | "
-            f"{uniform:.2f} | {below} | {extra} | {mean(seeds, 'q'):.1f} |"
+            f"| {env} | {agent} | {st.seeds} | {st.alpha:.3g} | {st.entropy:.2f} | {target} | {above} | "
+            f"{st.uniform_entropy:.2f} | {below} | {extra} | {st.q:.1f} |"
         )
     where = "; ".join(near_uniform) or "none"
     lines.append(
@@ -489,7 +474,7 @@ def _learners(dirs: list[str], step: int) -> str:
     )
     if gaussian:
         lines.append(
-            f"{', '.join(sorted(gaussian))} reports the entropy of its pre-tanh Gaussian "
+            f"{', '.join(gaussian)} reports the entropy of its pre-tanh Gaussian "
             '(`agent.entropy_estimator="gaussian"`, the authors\' choice), which A log 2 does not bound, so '
             "no gap is given.\n"
         )

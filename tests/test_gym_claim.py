@@ -6,7 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from benchmarks.gym_claim import claim, last_training_returns, training_table
+from benchmarks.gym_claim import behind_reasons, claim, last_training_returns, training_table
+from benchmarks.learner_stats import LearnerStats, learner_stats
 from eval.plot import agent_label, find_runs, load_groups
 from eval.table import Published, load_reference, reading
 
@@ -83,3 +84,61 @@ def test_a_training_figure_without_a_step_is_read_and_an_evaluation_figure_must_
     path.write_text(json.dumps({"published": [{"agent": "p", "source": "s", "scores": {"gym:Ant-v5": 1}}]}))
     with pytest.raises(RunError, match="is not a reference file"):
         load_reference(str(path))
+
+
+def _learner_run(root, env, arm, seed, final, agent, **row):
+    """A run as `_run`'s, whose train.csv's last row at 300k holds learner metrics `row`."""
+    _run(root, env, arm, seed, final)
+    run = root / env.replace(":", "_") / arm / f"seed{seed}"
+    config = json.loads((run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps({**config, "agent": {**config["agent"], **agent}}))
+    keys = ["step", "episode_return", *row]
+    values = [299_900, final, *row.values()]
+    (run / "metrics" / "train.csv").write_text(",".join(keys) + "\n" + ",".join(map(str, values)) + "\n")
+
+
+def test_an_arm_behind_sac_is_said_per_task_with_what_its_learner_logs_against_sacs(tmp_path):
+    sac = {"tune_alpha": True, "target_entropy": None}
+    fixed = {"tune_alpha": False, "alpha": 0.2}
+    for seed, offset in enumerate((0, 10, -10)):
+        common = {"log_std_at_max": 0.0, "mu_abs_max": 2.0}
+        _learner_run(
+            tmp_path, "gym:Hopper-v5", "sac", seed, 3000 + offset, sac, alpha=0.02, entropy=-2.5, q=250, **common
+        )
+        _learner_run(
+            tmp_path, "gym:Hopper-v5", "sspg", seed, 3000 + offset, sac, alpha=0.03, entropy=-2.9, q=240, **common
+        )
+        _learner_run(
+            tmp_path, "gym:Hopper-v5", "sspg-fixed", seed, 1000 + offset, fixed, alpha=0.2, entropy=1.5, q=90, **common
+        )
+    stats = learner_stats([str(tmp_path)], 300_000)
+    assert stats["gym:Hopper-v5", "sac"].target == -3.0  # -|A|: Hopper has three actuators.
+    assert stats["gym:Hopper-v5", "sspg-fixed"].target is None and stats["gym:Hopper-v5", "sac"].seeds == 3
+    text = behind_reasons(_groups(tmp_path), stats, 300_000)
+    assert text == (
+        "On Hopper-v5, sspg-fixed is behind sac by 2000: its temperature holds it nearer random than SAC's; alpha "
+        "0.2 fixed against sac's 0.02 learned, entropy 1.50 against -2.50 (target -3), log-std at bound 0.00 "
+        "against 0.00, Q 90 against 250."
+    )  # sspg is level with sac: no sentence.
+
+
+def _stats(**fields):
+    base = dict(seeds=5, action_dims=3, alpha=0.05, entropy=-2.0, q=100.0, log_std_at_max=0.0, mu_abs_max=2.0)
+    return LearnerStats(**{**base, **fields}, target=-3.0, gaussian=False)
+
+
+WHY = [  # The arm's learner against SAC's (alpha 0.05, entropy -2, Q 100): the lead clause.
+    (_stats(alpha=0.2, entropy=0.0), "its temperature holds it nearer random than SAC's"),
+    (_stats(alpha=0.2, entropy=-1.8), "none of alpha, entropy, log-std or Q sets it apart from SAC"),  # Not random.
+    (_stats(log_std_at_max=0.8), "its log-std sits at its upper bound"),
+    (_stats(q=30.0), "its Q is on another scale (0.3x SAC's)"),
+    (_stats(q=250.0), "its Q is on another scale (2.5x SAC's)"),
+    (_stats(q=150.0), "none of alpha, entropy, log-std or Q sets it apart from SAC"),
+]
+
+
+@pytest.mark.parametrize("ours,lead", WHY)
+def test_the_lead_clause_names_the_first_statistic_that_sets_an_arm_apart(ours, lead):
+    from benchmarks.gym_claim import _why
+
+    assert _why(ours, _stats()) == lead

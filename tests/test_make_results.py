@@ -4,6 +4,7 @@ import json
 import math
 import os
 
+from benchmarks.learner_stats import learner_stats
 from benchmarks.make_results import _learners
 
 TRAIN = "step,episode,episode_return,alpha,entropy,q,log_std_at_max,mu_abs_max\n"
@@ -31,7 +32,7 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
     _run(tmp_path, "sac", 1, [(50000, 50, 1, 0.05, 0.0, 30.0, 0, 0.5)], tuned=True)
     # The authors' preset reports the pre-tanh Gaussian's entropy: 3.4 is above A log 2 and means nothing against it.
     _run(tmp_path, "sspg", 0, [(100000, 100, 1, 0.2, 3.4, 5.0, 1.0, 800)], "official", "gaussian")
-    text = _learners([str(tmp_path)], 100_000)
+    text = _learners(learner_stats([str(tmp_path)], 100_000), 100_000)
     # A fixed alpha has no target; SAC's tuned one targets -|A| = -1, and its entropy -1.00 sits on it.
     sspg = f"| dmc:cartpole-swingup | sspg | 2 | 0.2 | 0.68 | - | - | {uniform:.2f} | {uniform - 0.68:.2f} | 0.25 | 3 |"
     assert sspg + " 28.0 |" in text
