@@ -345,6 +345,27 @@ def test_a_local_ray_that_does_not_start_is_one_line_and_runs_nothing(tmp_path, 
     assert not any(name not in ("sweep.json", "sweep.lock") for name in os.listdir(tmp_path / "out"))
 
 
+def test_a_local_rays_token_lives_only_as_long_as_it(monkeypatch):
+    """The token made for a sweep is in its processes' environment while Ray runs, and gone after."""
+    import ray
+
+    from launch.sweeping.local_ray import LocalRay
+
+    monkeypatch.delenv("RAY_AUTH_TOKEN", raising=False)
+    monkeypatch.delenv("RAY_AUTH_MODE", raising=False)
+    seen = []
+
+    def init(**kwargs):
+        seen.append(os.environ.get("RAY_AUTH_TOKEN"))
+        raise RuntimeError("no Ray in this test")
+
+    monkeypatch.setattr(ray, "init", init)
+    with pytest.raises(RuntimeError, match="no Ray"):
+        LocalRay(1).__enter__()
+    assert seen and len(seen[0]) == 64  # Made for it: 32 random bytes.
+    assert "RAY_AUTH_TOKEN" not in os.environ
+
+
 def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_path):
     directory = str(tmp_path / "out")
     overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}

@@ -51,6 +51,7 @@ class LocalRay:
         self._init_kwargs = init_kwargs
         self._watchdog: subprocess.Popen | None = None
         self.temp_dir: str | None = None
+        self._made_token = False  # Whether RAY_AUTH_TOKEN is this sweep's own, to be taken back at its end.
 
     def __enter__(self):
         import ray
@@ -66,6 +67,7 @@ class LocalRay:
             os.environ.get("RAY_AUTH_TOKEN") or os.environ.get("RAY_AUTH_TOKEN_PATH")
         ):
             os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)  # This sweep's, in its processes' environment.
+            self._made_token = True
         try:
             # ERROR: Ray's start-up notes (the token authentication it turned on, "Started a local Ray
             # instance") are not the sweep's output.
@@ -92,3 +94,6 @@ class LocalRay:
             except subprocess.TimeoutExpired:
                 pass  # It finishes on its own; the sweep need not wait.
             self._watchdog = None
+        if self._made_token:  # An in-process caller's next Ray (another sweep, a cluster) is not handed it.
+            os.environ.pop("RAY_AUTH_TOKEN", None)
+            self._made_token = False
