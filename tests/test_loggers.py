@@ -7,6 +7,7 @@ import os
 import struct
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -99,6 +100,23 @@ def _wandb_records(path):
     return [wandb_internal_pb2.Record.FromString(c) for c in chunks]
 
 
+def _finished_records(path, timeout=60.0):
+    """A `.wandb` file's records once its run's `exit` record is in: W&B's service writes the file on
+    after `finish()` returns (on a loaded machine a read at once found only its header)."""
+    deadline = time.time() + timeout
+    while True:
+        try:
+            records = _wandb_records(path)
+            if records and records[-1].WhichOneof("record_type") == "exit":
+                return records
+        except Exception:  # noqa: BLE001 - a record cut mid-write does not parse yet.
+            if time.time() > deadline:
+                raise
+        if time.time() > deadline:
+            return records
+        time.sleep(0.2)
+
+
 def _history(records):
     rows = []
     for r in records:
@@ -118,7 +136,7 @@ def test_wandb_offline_runs_hold_the_csv_rows_the_config_and_the_videos_and_a_re
     workdir = tmp_path / "run"
     files = sorted(glob.glob(str(workdir / "wandb" / "offline-run-*" / "run-*.wandb")))
     assert len(files) == 2  # One per process, both of the one W&B run.
-    records = [_wandb_records(f) for f in files]
+    records = [_finished_records(f) for f in files]
     run_id = (workdir / "metrics" / "wandb_run_id").read_text().strip()
     for recs in records:
         (run,) = [r.run for r in recs if r.WhichOneof("record_type") == "run"]
