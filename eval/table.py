@@ -104,13 +104,21 @@ def load_reference(path: str) -> Reference:
 
 
 def _estimates(scores: dict[str, np.ndarray], reps: int = REPS, seed: int = 0):
-    """Mean and IQM with 95% stratified-bootstrap intervals, for `{agent: [seeds, tasks]}`."""
+    """Mean and IQM with 95% stratified-bootstrap intervals, for `{agent: [seeds, tasks]}`.
+
+    Each agent's draws start from `seed` on their own, so its interval depends on its scores only,
+    not on which other agents share the table (a row stays put as other cells land).
+    """
     from rliable import library as rly
     from rliable import metrics
 
-    np.random.seed(seed)  # rliable draws from numpy's global generator: fixed for a reproducible page.
     aggregate = lambda x: np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
-    return rly.get_interval_estimates(scores, aggregate, reps=reps)
+    points, intervals = {}, {}
+    for agent, values in scores.items():
+        np.random.seed(seed)  # rliable draws from numpy's global generator: fixed for a reproducible page.
+        point, interval = rly.get_interval_estimates({agent: values}, aggregate, reps=reps)
+        points[agent], intervals[agent] = point[agent], interval[agent]
+    return points, intervals
 
 
 def mean_difference(a: np.ndarray, b: np.ndarray, reps: int = REPS, seed: int = 0) -> tuple[float, float, float]:

@@ -20,9 +20,10 @@ in. `sac-float32` is the precision control: `sac` again in float32 on cartpole-s
 difference from the bfloat16 `sac` cell measures what the precision alone does to a result
 (`--sweep.envs="('dmc:cartpole-swingup',)" --sweep.agents="('sac-float32',)"`).
 
-Cost, measured: the first two float32 cells (`sac-fixed` on ball_in_cup-catch and cartpole-swingup,
-compiled update, one thread each, two at a time) took 7116 s and 7281 s on a 2-core Xeon (Ice
-Lake, AVX-512), about 2 hours a cell, with the test suite running beside them for part of it.
+Cost, measured: the first four float32 cells (`sac-fixed` on ball_in_cup-catch, cartpole-swingup
+and reacher-easy, and `sac-float32`; compiled update, one thread each, two at a time) took 7116 s,
+7281 s, 6878 s and 7021 s on a 2-core Xeon (Ice Lake, AVX-512), about 2 hours a cell, with the test
+suite running beside them for part of it (alone, a cell trains about 20 steps a second).
 """
 
 from ml_collections import config_dict

@@ -133,6 +133,14 @@ def test_mean_difference_interval_and_verdict():
     assert d == 0 and table.verdict(low, high) == "cannot tell apart"
 
 
+def test_an_agents_intervals_do_not_move_when_another_agent_joins_the_table():
+    """A cell landing adds its row; every other row's bootstrap interval stays as it was."""
+    sspg, sac = np.array(SSPG["dmc:b-run"], float)[:, None], np.array(SAC["dmc:b-run"], float)[:, None]
+    _, alone = table._estimates({"sspg": sspg})
+    _, joined = table._estimates({"sac": sac, "sspg": sspg})
+    np.testing.assert_array_equal(alone["sspg"], joined["sspg"])
+
+
 @pytest.mark.parametrize(
     "content, fragment",
     [
