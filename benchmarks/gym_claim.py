@@ -67,22 +67,22 @@ def behind_reasons(
             if ours is None or theirs is None:
                 sentences.append(f"{behind}; its learner logs do not reach {step} steps.")
                 continue
-            sentences.append(f"{behind}: {_why(ours, theirs)}; {_against(ours, theirs, baseline)}.")
+            sentences.append(f"{behind}: {_why(ours, theirs, baseline)}; {_against(ours, theirs, baseline)}.")
     return " ".join(sentences)
 
 
-def _why(ours: LearnerStats, theirs: LearnerStats) -> str:
+def _why(ours: LearnerStats, theirs: LearnerStats, baseline: str = "sac") -> str:
     if ours.alpha > 2 * theirs.alpha and ours.entropy > theirs.entropy + 0.5:
-        return "its temperature holds it nearer random than SAC's"
+        return f"its temperature holds it nearer random than {baseline}'s"
     if ours.log_std_at_max > 0.5:
         return "its log-std sits at its upper bound"
     if ours.q > 0 < theirs.q and not 0.5 <= ours.q / theirs.q <= 2:
-        return f"its Q is on another scale ({ours.q / theirs.q:.2g}x SAC's)"
-    return "none of alpha, entropy, log-std or Q sets it apart from SAC"
+        return f"its Q is on another scale ({ours.q / theirs.q:.2g}x {baseline}'s)"
+    return f"none of alpha, entropy, log-std or Q sets it apart from {baseline}"
 
 
 def _against(ours: LearnerStats, theirs: LearnerStats, baseline: str) -> str:
-    """Alpha (learned or fixed), entropy (against its target), log-std at bound and Q: the arm's, then SAC's."""
+    """Alpha (learned or fixed), entropy (against its target), log-std at bound and Q: the arm's, then baseline's."""
 
     def entropy(st: LearnerStats) -> str:
         return f"{st.entropy:.2f}" + ("" if st.target is None else f" (target {st.target:g})")

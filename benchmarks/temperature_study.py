@@ -115,18 +115,18 @@ def precision_control(groups, step: int) -> str:
         d = mean_difference(a, b)
         precisions = f"{precision_of(groups, env, CONTROL[0])} against {precision_of(groups, env, CONTROL[1])}"
         task = env.split(":")[-1]
+        said = f"The precision control on {task}, `{CONTROL[0]} - {CONTROL[1]}` ({precisions}), is {_diff(d)}: "
         if verdict(d[1], d[2]) == "cannot tell apart":
-            sentences.append(
-                f"The precision control on {task}, `{CONTROL[0]} - {CONTROL[1]}` ({precisions}), is {_diff(d)}: "
+            said += (
                 "no effect of the precision alone is seen, so the cross-precision differences are read as they "
                 f"stand, within that interval's width ({d[2] - d[1]:.0f})."
             )
         else:
-            sentences.append(
-                f"The precision control on {task}, `{CONTROL[0]} - {CONTROL[1]}` ({precisions}), is {_diff(d)}: "
+            said += (
                 "**the precision alone moves a result, so every cross-precision difference here is confounded** "
                 "and answers nothing until both of its arms run in one precision."
             )
+        sentences.append(said)
     if not sentences:
         return (
             f"The precision control (`{CONTROL[0]}` on cartpole-swingup, against the bfloat16 `{CONTROL[1]}`) "

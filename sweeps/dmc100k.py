@@ -23,7 +23,8 @@ difference from the bfloat16 `sac` cell measures what the precision alone does t
 Cost, measured: the first four float32 cells (`sac-fixed` on ball_in_cup-catch, cartpole-swingup
 and reacher-easy, and `sac-float32`; compiled update, one thread each, two at a time) took 7116 s,
 7281 s, 6878 s and 7021 s on a 2-core Xeon (Ice Lake, AVX-512), about 2 hours a cell, with the test
-suite running beside them for part of it (alone, a cell trains about 20 steps a second).
+suite running beside them for part of it (with only the two cells running, each trained about 20
+steps a second: the `steps_per_second` column of their train.csv).
 """
 
 from ml_collections import config_dict

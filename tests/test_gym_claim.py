@@ -116,7 +116,7 @@ def test_an_arm_behind_sac_is_said_per_task_with_what_its_learner_logs_against_s
     assert stats["gym:Hopper-v5", "sspg-fixed"].target is None and stats["gym:Hopper-v5", "sac"].seeds == 3
     text = behind_reasons(_groups(tmp_path), stats, 300_000)
     assert text == (
-        "On Hopper-v5, sspg-fixed is behind sac by 2000: its temperature holds it nearer random than SAC's; alpha "
+        "On Hopper-v5, sspg-fixed is behind sac by 2000: its temperature holds it nearer random than sac's; alpha "
         "0.2 fixed against sac's 0.02 learned, entropy 1.50 against -2.50 (target -3), log-std at bound 0.00 "
         "against 0.00, Q 90 against 250."
     )  # sspg is level with sac: no sentence.
@@ -127,13 +127,13 @@ def _stats(**fields):
     return LearnerStats(**{**base, **fields}, target=-3.0, gaussian=False)
 
 
-WHY = [  # The arm's learner against SAC's (alpha 0.05, entropy -2, Q 100): the lead clause.
-    (_stats(alpha=0.2, entropy=0.0), "its temperature holds it nearer random than SAC's"),
-    (_stats(alpha=0.2, entropy=-1.8), "none of alpha, entropy, log-std or Q sets it apart from SAC"),  # Not random.
+WHY = [  # The arm's learner against sac's (alpha 0.05, entropy -2, Q 100): the lead clause.
+    (_stats(alpha=0.2, entropy=0.0), "its temperature holds it nearer random than sac's"),
+    (_stats(alpha=0.2, entropy=-1.8), "none of alpha, entropy, log-std or Q sets it apart from sac"),  # Not random.
     (_stats(log_std_at_max=0.8), "its log-std sits at its upper bound"),
-    (_stats(q=30.0), "its Q is on another scale (0.3x SAC's)"),
-    (_stats(q=250.0), "its Q is on another scale (2.5x SAC's)"),
-    (_stats(q=150.0), "none of alpha, entropy, log-std or Q sets it apart from SAC"),
+    (_stats(q=30.0), "its Q is on another scale (0.3x sac's)"),
+    (_stats(q=250.0), "its Q is on another scale (2.5x sac's)"),
+    (_stats(q=150.0), "none of alpha, entropy, log-std or Q sets it apart from sac"),
 ]
 
 

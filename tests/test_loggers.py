@@ -1,6 +1,7 @@
 """Loggers by config: names checked before a run, each seed's loggers built from its context, every step
 logged once across a kill and resume, and Weights & Biases offline runs read back from what they wrote."""
 
+import contextlib
 import glob
 import json
 import os
@@ -104,17 +105,13 @@ def _finished_records(path, timeout=60.0):
     """A `.wandb` file's records once its run's `exit` record is in: W&B's service writes the file on
     after `finish()` returns (on a loaded machine a read at once found only its header)."""
     deadline = time.time() + timeout
-    while True:
-        try:
+    while time.time() < deadline:
+        with contextlib.suppress(Exception):  # A record cut mid-write does not parse yet.
             records = _wandb_records(path)
             if records and records[-1].WhichOneof("record_type") == "exit":
                 return records
-        except Exception:  # noqa: BLE001 - a record cut mid-write does not parse yet.
-            if time.time() > deadline:
-                raise
-        if time.time() > deadline:
-            return records
         time.sleep(0.2)
+    return _wandb_records(path)  # As it stands: the test's asserts say what is missing.
 
 
 def _history(records):

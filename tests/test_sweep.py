@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import torch
 
+from launch.sweeping.cell import machine
 from launch.training import checkpoints
 from launch.training.train import train
 from tests.fakes import smoke_config, sweep_in_process
@@ -79,7 +80,8 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
             for seed in seeds:
                 cell = _cell(directory, env, agent, seed)
                 with open(os.path.join(cell, "cell.json")) as f:
-                    assert json.load(f)["steps"] == 300
+                    record = json.load(f)
+                assert record["steps"] == 300 and record["cpu"] == machine()  # Its seconds name their CPU.
                 with open(os.path.join(cell, "config.json")) as f:
                     config = json.load(f)
                 assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)

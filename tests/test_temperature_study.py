@@ -59,15 +59,16 @@ def test_the_aggregate_difference_is_the_mean_over_tasks_of_each_tasks_differenc
     assert low <= point <= high
 
 
-def test_a_difference_across_precisions_is_marked_in_the_table_and_the_reading():
-    def seeds(precision, *returns):
-        return [{**s, "precision": precision} for s in _seeds(*returns)]
+def _with(precision, *returns):
+    return [{**s, "precision": precision} for s in _seeds(*returns)]
 
+
+def test_a_difference_across_precisions_is_marked_in_the_table_and_the_reading():
     groups = {
-        ("dmc:cartpole-swingup", "sspg-fixed"): seeds("bfloat16", 800, 810, 790),
-        ("dmc:cartpole-swingup", "sac-fixed"): seeds("float32", 805, 815, 795),
-        ("dmc:cartpole-swingup", "sspg"): seeds("bfloat16", 800, 810, 790),
-        ("dmc:cartpole-swingup", "sac"): seeds("bfloat16", 800, 810, 790),
+        ("dmc:cartpole-swingup", "sspg-fixed"): _with("bfloat16", 800, 810, 790),
+        ("dmc:cartpole-swingup", "sac-fixed"): _with("float32", 805, 815, 795),
+        ("dmc:cartpole-swingup", "sspg"): _with("bfloat16", 800, 810, 790),
+        ("dmc:cartpole-swingup", "sac"): _with("bfloat16", 800, 810, 790),
     }
     text = study(groups, STEP)
     row = next(line for line in text.splitlines() if line.startswith("| dmc:cartpole-swingup"))
@@ -75,10 +76,6 @@ def test_a_difference_across_precisions_is_marked_in_the_table_and_the_reading()
     assert cells[1].endswith("cannot tell apart (bfloat16 against float32)") and "against" not in cells[0]
     assert "sspg-fixed is indistinguishable from sac-fixed on cartpole-swingup (-5, bfloat16 against float32)" in text
     assert "compares cells that trained in different precisions" in text
-
-
-def _with(precision, *returns):
-    return [{**s, "precision": precision} for s in _seeds(*returns)]
 
 
 CROSSED = {  # (b) crosses precisions: the control decides how it reads.

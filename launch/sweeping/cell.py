@@ -45,10 +45,27 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         "steps": summary["steps"],
         "interrupted": summary["interrupted"],
         "last_eval": summary["last_eval"],
-        "seconds": time.time() - start,
+        "seconds": time.time() - start,  # This process's part: a resumed cell's earlier parts are not in it.
+        "cpu": machine(),  # Seconds compare only across like CPUs.
     }
     if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:
         with open(os.path.join(workdir, CELL_FILE + ".tmp"), "w") as f:
             json.dump(record, f, indent=2, sort_keys=True)
         os.replace(os.path.join(workdir, CELL_FILE + ".tmp"), os.path.join(workdir, CELL_FILE))
     return record
+
+
+def machine() -> str:
+    """This machine's CPU as `/proc/cpuinfo` names it, its core count, and which of AMX, AVX-512 and AVX2 it has."""
+    name, flags = "unknown CPU", set()
+    with contextlib.suppress(OSError):
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name" and name == "unknown CPU":
+                    name = value.strip()
+                elif key.strip() == "flags":
+                    flags = set(value.split())
+                    break
+    units = [unit for unit, flag in (("AMX", "amx_bf16"), ("AVX-512", "avx512f"), ("AVX2", "avx2")) if flag in flags]
+    return f"{name}, {os.cpu_count()} cores" + (f", {'/'.join(units)}" if units else "")
