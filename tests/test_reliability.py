@@ -347,11 +347,14 @@ def test_the_guard_warns_once_when_a_loss_diverges_and_stops_at_inf():
 
 
 def test_wall_time_carries_over_a_resume(tmp_path):
+    # The checkpoint is made to say a day had passed: a clock started afresh at the resume could not reach it.
     train(smoke_config(tmp_path, num_steps=200))
-    first = float((tmp_path / "run" / "metrics" / "eval.csv").read_text().splitlines()[-1].split(",")[-1])
-    train(smoke_config(tmp_path, num_steps=400))
+    path = os.path.realpath(tmp_path / "run" / "checkpoints" / "latest")
+    state = checkpoints.load(path)
+    save_edited_checkpoint({**state, "wall_time": 86400.0}, path)
+    summary = train(smoke_config(tmp_path, num_steps=400))
     last = float((tmp_path / "run" / "metrics" / "eval.csv").read_text().splitlines()[-1].split(",")[-1])
-    assert last > first
+    assert 86400.0 < last <= summary["wall_time"] < 86400.0 + 600
 
 
 # --- A full disk -----------------------------------------------------------------------------------

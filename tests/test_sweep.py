@@ -213,14 +213,18 @@ def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_p
     assert not os.path.exists(os.path.join(cell, "cell.json"))
     assert not os.path.exists(_cell(directory, "dmc:cartpole-swingup", "sspg", 1))  # Never submitted.
     final = os.path.realpath(os.path.join(cell, "checkpoints", "latest"))
-    stopped = torch.load(final, weights_only=True)["loop"]["total_steps"]
+    saved = torch.load(final, weights_only=True)
+    stopped = saved["loop"]["total_steps"]
     assert stopped == int(os.path.basename(final)[5:-3]) < 1500  # Written where the cell stopped.
     done = _sweep(*args)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "0 finished, 2 to run" in done.stdout
-    assert json.load(open(os.path.join(cell, "cell.json")))["steps"] == 1500
-    steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
-    assert steps == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
+    record = json.load(open(os.path.join(cell, "cell.json")))
+    assert record["steps"] == 1500
+    rows = _rows(os.path.join(cell, "metrics", "eval.csv"))
+    assert [int(r["step"]) for r in rows] == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
+    # Its cost counts the part before the stop: the run's clock, as its last evaluation read it.
+    assert record["run_seconds"] >= float(rows[-1]["wall_time"]) > saved["wall_time"]
 
 
 class _LateStartingRay:

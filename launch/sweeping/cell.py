@@ -46,6 +46,9 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         "interrupted": summary["interrupted"],
         "last_eval": summary["last_eval"],
         "seconds": time.time() - start,  # This process's part: a resumed cell's earlier parts are not in it.
+        # The cell's cost across its resumes: the run's clock, which each checkpoint carries (work lost after
+        # a cell's last checkpoint, and each process's start-up, are not in it).
+        "run_seconds": summary["wall_time"],
         "cpu": machine(),  # Seconds compare only across like CPUs.
     }
     if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:

@@ -197,7 +197,7 @@ def train(config) -> dict[str, Any]:
 
     Returns:
       A summary: workdir, steps, episodes (per seed), the last checkpoint, the last evaluation (a row per
-      seed), whether it was interrupted.
+      seed), whether it was interrupted, and the run's wall time (carried over resumes).
     """
     threads = torch.get_num_threads()  # A run's `threads` is its own: an in-process caller gets its count back.
     try:
@@ -288,6 +288,7 @@ class _Trainer:
             "last_eval": self.last_eval,  # One row per seed (empty before the first evaluation).
             "interrupted": self.stop_signal is not None,
             "stopped_by": self.stop_signal,  # SIGINT, SIGTERM, the STOP file, or None.
+            "wall_time": state.clock.elapsed(),  # The run's, carried over resumes.
         }
 
     def _on_signal(self, name: str) -> None:
