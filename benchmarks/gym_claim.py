@@ -35,8 +35,8 @@ def claim(groups, step: int, tasks: int, baseline: str = "sac", arms=SSPG_ARMS) 
             )
         elif len(verdicts) < tasks:
             sentences.append(
-                f"For {arm} the claim is not decided yet: behind on none of the {len(verdicts)} of {tasks} tasks "
-                "with a verdict."
+                f"For {arm} the claim is not decided yet: {len(verdicts)} of the {tasks} tasks have a verdict so far, "
+                f"and it is behind {baseline} on none of them ({', '.join(verdicts)})."
             )
         else:
             sentences.append(

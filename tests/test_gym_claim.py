@@ -37,7 +37,11 @@ CLAIMS = [
         {"gym:Hopper-v5": 3000, "gym:Ant-v5": 100},
         "sspg the paper's claim does not hold here: it is behind sac on Ant-v5",
     ),
-    ({"gym:Hopper-v5": 1000}, "sspg the claim is not decided yet: behind on none of the 1 of 2 tasks"),
+    (
+        {"gym:Hopper-v5": 1000},
+        "sspg the claim is not decided yet: 1 of the 2 tasks have a verdict so far, and it is behind sac on none "
+        "of them (Hopper-v5)",
+    ),
 ]
 
 
