@@ -103,6 +103,24 @@ def test_the_figure_keeps_each_agents_colour_in_every_panel_and_has_one_legend(t
     ]
 
 
+def test_the_figure_leaves_out_published_figures_past_its_budget_and_names_the_budget_of_twins(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    for env in ("dmc:c-run", "dmc:d-run"):
+        fake_run(runs, env, "sac", 0, [1, 2])
+    path = tmp_path / "ref.json"
+    twins = [{"agent": "SAC", "source": "a CSV", "step": step, "scores": {"dmc:a-run": 300}} for step in (2000, 6000)]
+    path.write_text(json.dumps({"published": twins}))
+    groups, reference = load_groups(find_runs([str(runs)])), table.load_reference(str(path))
+    both = table.draw(groups, reference)
+    labels = [t.get_text() for t in both.legends[0].get_texts()]
+    assert labels[-2:] == ["SAC at 2k, published (a CSV)", "SAC at 6k, published (a CSV)"]
+    assert [ax.get_xlim()[1] > 6000 for ax in both.axes if ax.get_title() == "dmc:a-run"] == [True]
+    within = table.draw(groups, reference, budget=2000)
+    assert [t.get_text() for t in within.legends[0].get_texts()][-1] == "SAC, published (a CSV)"
+    assert [ax.get_xlim()[1] < 6000 for ax in within.axes if ax.get_title() == "dmc:a-run"] == [True]
+    assert len(within.axes) == 4 and {ax.get_subplotspec().get_geometry()[:2] for ax in within.axes} == {(2, 2)}
+
+
 def test_table_names_seeds_short_of_the_budget(tmp_path):
     runs = _sweep(tmp_path / "runs", short_seed=True)
     out = str(tmp_path / "results")
