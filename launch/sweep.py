@@ -34,6 +34,12 @@ _RETRIES = flags.DEFINE_integer("max_retries", 2, "Retries of a failing cell bef
 _GPUS = flags.DEFINE_float(
     "gpus_per_cell", 0.0, "GPUs each cell asks Ray for: > 0 with device='cuda' in the sweep's overrides, 0 on CPUs."
 )
+_STATUS = flags.DEFINE_bool(
+    "status",
+    False,
+    "Print where each cell stands (finished; its last step and checkpoint; not started) and exit: nothing runs "
+    "and no lock is taken, so it reads a sweep while its driver runs.",
+)
 flags.mark_flags_as_required(["sweep", "dir"])
 
 
@@ -62,6 +68,8 @@ def main(argv) -> int:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
     from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
+    if _STATUS.value:
+        return _status(directory)
     try:
         grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
         cells = grid.expand(_SWEEP.value, directory)
@@ -81,6 +89,19 @@ def main(argv) -> int:
         return _sweep(cells, directory)
     finally:
         lock.release()
+
+
+def _status(directory: str) -> int:
+    from launch.sweeping import grid, progress
+
+    try:
+        grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
+        cells = grid.expand(_SWEEP.value, directory, check=False)  # Read here, whether or not it runs here.
+    except grid.SweepError as error:
+        return _fail(str(error))
+    for line in progress.report(cells):
+        print(line)
+    return 0
 
 
 def _sweep(cells, directory: str) -> int:

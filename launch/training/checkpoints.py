@@ -275,13 +275,14 @@ def _first_damaged(state: dict[str, Any]) -> str | None:
 
 
 def _offer(path: str) -> str:
-    earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and _step(p) < _step(path)]
+    earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and step_of(p) < step_of(path)]
     if earlier:
         return f" The previous complete checkpoint is {earlier[-1]}: delete {path} to resume from it."
     return " There is no earlier checkpoint in that folder."
 
 
-def _step(path: str) -> int:
+def step_of(path: str) -> int:
+    """The step a checkpoint file's name says (`ckpt-<step>.pt`), or -1 for another name."""
     m = _NAME.match(os.path.basename(path))
     return int(m.group(1)) if m else -1
 

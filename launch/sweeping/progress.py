@@ -1,0 +1,74 @@
+"""Where each cell of a sweep stands, read from its files alone (`launch/sweep.py --status`).
+
+Nothing is locked or written, so it reads a campaign while its driver runs, from another shell or
+another machine sharing the folder. A running cell is told from a stopped one by how long ago its
+training log was written, which is all its files say.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+from launch.loggers import read_rows
+from launch.sweeping import grid
+from launch.training import checkpoints
+
+
+def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
+    """`(state, line)`: the state is "finished", "partial" or "not started"; the line says it for `cell`."""
+    now = time.time() if now is None else now
+    record = grid.finished(cell)
+    if record is not None:
+        seconds = _run_seconds(record)
+        cost = f" in {seconds / 3600:.1f} h" if seconds is not None else ""
+        return "finished", f"{cell.name}: finished, {record['steps']} steps{cost}."
+    saved = checkpoints.list_checkpoints(checkpoints.checkpoint_dir(cell.workdir))
+    trained = _last_training_row(cell)
+    if not saved and trained is None:
+        return "not started", f"{cell.name}: not started."
+    steps, parts = cell.config["num_steps"], []
+    if trained is not None:
+        step, written = trained
+        parts.append(f"at step {step} of {steps} (train.csv written {_ago(now - written)} ago)")
+    if saved:
+        parts.append(f"a rerun resumes it from its checkpoint at step {checkpoints.step_of(saved[-1])}")
+    else:
+        parts.append("no checkpoint yet: a rerun starts it again")
+    if not grid.precision_had_here(cell):
+        parts.append(f"it began in {cell.config['precision']}, which this machine cannot run")
+    return "partial", f"{cell.name}: {'; '.join(parts)}."
+
+
+def report(cells: list[grid.Cell], now: float | None = None) -> list[str]:
+    """A line per cell, then the counts."""
+    described = [describe(cell, now) for cell in cells]
+    counts = {state: sum(s == state for s, _ in described) for state in ("finished", "partial", "not started")}
+    total = ", ".join(f"{n} {state}" for state, n in counts.items())
+    return [line for _, line in described] + [f"{len(cells)} cells: {total}."]
+
+
+def _run_seconds(record: dict) -> float | None:
+    """The cell's cost across its resumes: `run_seconds`, or in an older record its last evaluation's wall
+    time (the same clock; its `seconds` are the last process's alone)."""
+    if isinstance(record.get("run_seconds"), (int, float)):
+        return float(record["run_seconds"])
+    times = [row.get("wall_time") for row in record.get("last_eval") or [] if isinstance(row, dict)]
+    times = [t for t in times if isinstance(t, (int, float))]
+    return max(times) if times else None
+
+
+def _last_training_row(cell: grid.Cell) -> tuple[int, float] | None:
+    """The first seed's last training step and when its train.csv was written, or None before its first episode."""
+    path = os.path.join(grid.seed_workdirs(cell)[0], "metrics", "train.csv")
+    if not os.path.exists(path):
+        return None
+    rows = read_rows(path)[1]
+    return (int(float(rows[-1]["step"])), os.path.getmtime(path)) if rows else None
+
+
+def _ago(seconds: float) -> str:
+    seconds = max(0, int(seconds))
+    if seconds < 120:
+        return f"{seconds} s"
+    return f"{seconds // 60} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"

@@ -1,0 +1,111 @@
+"""`launch/sweep.py --status`: where each cell stands, from its files alone, beside a running driver."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from launch.sweeping import grid, progress
+from launch.training.workdir_lock import WorkdirLock
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+NOW = 1_000_000.0
+
+
+def _cells(directory):
+    sweep = grid.load_python_file(os.path.join(ROOT, "sweeps", "smoke.py"), "sweep file").get_config()
+    sweep.envs, sweep.agents, sweep.seeds = ("dmc:cartpole-swingup",), ("sspg",), (0,)
+    return grid.expand(sweep, str(directory), check=False)  # One cell of 300 steps.
+
+
+def _write(path, text, mtime=NOW - 30):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        f.write(text)
+    os.utime(path, (mtime, mtime))
+
+
+def _train_csv(workdir, step):
+    _write(os.path.join(workdir, "metrics", "train.csv"), f"step,episode_return\n100,1\n{step},2\n")
+
+
+def _checkpoint(workdir, step):
+    _write(os.path.join(workdir, "checkpoints", f"ckpt-{step}.pt"), "")  # Its name is what is read.
+
+
+def _finished(workdir, record, last_eval_step=300):
+    _write(os.path.join(workdir, "cell.json"), json.dumps(record))
+    _write(os.path.join(workdir, "config.json"), "{}")
+    _write(os.path.join(workdir, "metrics", "eval.csv"), f"step,eval_return_mean\n{last_eval_step},5\n")
+
+
+CELL = "dmc:cartpole-swingup sspg seed 0"
+CASES = [
+    ("nothing yet", lambda w: None, "not started", f"{CELL}: not started."),
+    (
+        "training, before its first checkpoint",
+        lambda w: _train_csv(w, 60),
+        "partial",
+        f"{CELL}: at step 60 of 300 (train.csv written 30 s ago); no checkpoint yet: a rerun starts it again.",
+    ),
+    (
+        "stopped after a checkpoint",
+        lambda w: (_train_csv(w, 250), _checkpoint(w, 100), _checkpoint(w, 200)),
+        "partial",
+        f"{CELL}: at step 250 of 300 (train.csv written 30 s ago); a rerun resumes it from its checkpoint at step 200.",
+    ),
+    (
+        "finished, its cost across resumes",
+        lambda w: _finished(w, {"steps": 300, "seconds": 60.0, "run_seconds": 5400.0}),
+        "finished",
+        f"{CELL}: finished, 300 steps in 1.5 h.",
+    ),
+    (
+        "finished by an older driver: its last evaluation's clock, not its last process's seconds",
+        lambda w: _finished(w, {"steps": 300, "seconds": 60.0, "last_eval": [{"wall_time": 1800.0}]}),
+        "finished",
+        f"{CELL}: finished, 300 steps in 0.5 h.",
+    ),
+    (
+        "a record whose evaluations were cut is not finished",
+        lambda w: (_finished(w, {"steps": 300}, last_eval_step=150), _checkpoint(w, 200)),
+        "partial",
+        f"{CELL}: a rerun resumes it from its checkpoint at step 200.",
+    ),
+]
+
+
+@pytest.mark.parametrize("files,state,line", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_a_cell_is_described_by_its_files(tmp_path, files, state, line):
+    (cell,) = _cells(tmp_path / "out")
+    files(cell.workdir)
+    assert progress.describe(cell, now=NOW) == (state, line)
+
+
+def test_the_report_counts_each_state(tmp_path):
+    (cell,) = _cells(tmp_path / "out")
+    _checkpoint(cell.workdir, 100)
+    assert progress.report([cell], now=NOW)[-1] == "1 cells: 0 finished, 1 partial, 0 not started."
+
+
+def test_status_reads_a_sweep_whose_driver_holds_its_folder_and_writes_nothing(tmp_path):
+    directory = tmp_path / "out"
+    (cell,) = _cells(directory)
+    _train_csv(cell.workdir, 60)
+    with WorkdirLock(str(directory), name="sweep.lock"):  # As a running driver holds it.
+        before = sorted(os.listdir(directory))
+        done = subprocess.run(
+            [sys.executable, "launch/sweep.py", "--sweep=sweeps/smoke.py", f"--dir={directory}", "--status"],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            timeout=300,
+        )
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("dmc:cartpole-swingup sspg seed 0: at step 60 of 300 (train.csv written ")
+    assert "dmc:point_reach-easy sac seed 1: not started." in lines
+    assert lines[-1] == "8 cells: 0 finished, 1 partial, 7 not started."
+    assert sorted(os.listdir(directory)) == before  # No sweep.json claimed, no other folder made.
