@@ -9,6 +9,7 @@ together). Rerun a benchmark, then this script, to refresh the page.
 
 from __future__ import annotations
 
+import collections
 import os
 import subprocess
 import sys
@@ -283,20 +284,31 @@ def _table_command(names: tuple[str, ...], flags: list[str], out: str) -> str:
 DMC100K_TABLE = _table_command(DMC100K, DMC100K_FLAGS, DMC100K_OUT)
 
 
+def cells_status(cells) -> str:
+    """How many of a sweep's cells are finished, and in which precisions they ran (a line)."""
+    from launch.sweeping.grid import finished, saved_precision
+
+    done = [cell for cell in cells if finished(cell) is not None]
+    seeds = sorted({len(cell.seeds) for cell in cells})
+    what = f"{' or '.join(map(str, seeds))} seed{'s' if seeds != [1] else ''}"
+    kinds = collections.Counter(saved_precision(cell.workdir) or "an unknown precision" for cell in done)
+    precisions = ", ".join(f"{n} in {p}" for p, n in sorted(kinds.items(), key=lambda item: (-item[1], item[0])))
+    return f"Cells finished: {len(done)} of {len(cells)} (a cell is one task x arm x {what}" + (
+        f"; {precisions}).\n" if precisions else ").\n"
+    )
+
+
 def _sweep_tables(names: tuple[str, ...], flags: list[str], out: str) -> tuple[str, str | None, list[str]]:
     """How far the sweeps `sweeps/<name>.py` are (their cells under benchmarks/results/<name>), and
     `eval/table.py`'s page of them: `(status, page, dirs)`, the page None (and said why in the status)
     while there is none."""
-    from launch.sweeping.grid import expand, finished, load_python_file
+    from launch.sweeping.grid import expand, load_python_file
 
     cells = []
     for name in names:
         sweep = load_python_file(f"sweeps/{name}.py", "sweep file", f"sweeps/{name}.py").get_config()
         cells += expand(sweep, os.path.join(RESULTS, name), check=False)  # Runnable here or not.
-    done = sum(finished(cell) is not None for cell in cells)
-    seeds = sorted({len(cell.seeds) for cell in cells})
-    what = f"{seeds[0]} seeds" if len(seeds) == 1 else f"{' or '.join(map(str, seeds))} seeds"
-    status = f"Cells finished: {done} of {len(cells)} (a cell is one task x arm x {what}).\n"
+    status = cells_status(cells)
     dirs = [os.path.join(RESULTS, n) for n in names if os.path.isdir(os.path.join(RESULTS, n))]
     rel = [os.path.relpath(d, ROOT) for d in dirs]  # The page records its command: no machine's paths.
     table = [sys.executable, os.path.join(ROOT, "eval", "table.py"), *rel, *flags, "--out", out]
@@ -319,8 +331,9 @@ def _dmc100k() -> list[str]:
     )
     protocol = (
         "The state-based DMC-100k protocol: `sweeps/dmc100k.py`, four arms with no per-task tuning, seeds 0-4 "
-        "trained as one group per cell (the first 21 cells in bfloat16 on a Xeon with AMX; the cells still to run "
-        "pin float32, and each table's precision column says which a row ran in; `sac-float32`, SAC again in "
+        "trained as one group per cell (the first round's cells in bfloat16 on a Xeon with AMX, the later ones in "
+        "float32, which every cell still to run pins: the count of cells below says how many ran in each, and each "
+        "table's precision column says which a row ran in; `sac-float32`, SAC again in "
         "float32 on cartpole-swingup, measures what the precision alone does: its verdict closes the "
         "temperature study below): `sspg` (the default: alpha learned from 1.0 toward -|A| on "
         "`H(.|s')`), `sspg-fixed` (alpha fixed at 0.2, the paper's and the authors' setting; these are the first "

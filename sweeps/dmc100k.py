@@ -12,7 +12,8 @@ its 5 seeds trained together, one torch thread per cell and one cell per core: t
 1.37-2.0x the seed-steps per second of one cell on both cores (`benchmarks/results/cell_layout.txt`),
 two at a time.
 
-Precision. The first 21 cells ran in bfloat16 on a Xeon with AMX; the cells still to run pin
+Precision. The first 19 cells (every arm's but `sac-fixed`'s, and `sac-fixed` on finger-spin)
+ran in bfloat16 on a Xeon with AMX; every later cell, and every cell still to run, pins
 float32, the one precision every CPU and GPU has, so the table can grow on whatever machine a
 session gets. A cell keeps the precision it began in (`launch.sweeping.grid.saved_precision`):
 the finished bfloat16 cells are reused as they ran, and tables say which precision each row ran

@@ -1,8 +1,9 @@
-"""RESULTS.md's generated DMC-100k learner table, from small hand-written logs."""
+"""RESULTS.md's generated pieces, from small hand-written logs: the DMC-100k learner table and a sweep's status line."""
 
 import json
 import math
 import os
+import pathlib
 
 from benchmarks.learner_stats import learner_stats
 from benchmarks.make_results import _learners
@@ -43,3 +44,23 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
     assert f"in training: sspg on cartpole-swingup ({uniform - 0.68:.2f} nats below).\n" in text
     note = 'sspg:official reports the entropy of its pre-tanh Gaussian (`agent.entropy_estimator="gaussian"`, '
     assert text.rstrip().endswith(note + "the authors' choice), which A log 2 does not bound, so no gap is given.")
+
+
+def test_the_status_line_counts_finished_cells_by_the_precision_they_ran_in(tmp_path):
+    from benchmarks.make_results import cells_status
+    from launch.sweeping import grid
+
+    sweep = grid.load_python_file("sweeps/smoke.py", "sweep file").get_config()  # 2 tasks x 2 agents x 2 seeds.
+    cells = grid.expand(sweep, str(tmp_path / "out"), check=False)
+    for cell, precision in zip(cells, ["bfloat16", "float32", "float32"]):
+        workdir = pathlib.Path(cell.workdir)
+        os.makedirs(workdir / "metrics")
+        (workdir / "cell.json").write_text(json.dumps({"steps": 300}))
+        (workdir / "config.json").write_text(json.dumps({"precision": precision}))
+        (workdir / "metrics" / "eval.csv").write_text("step,eval_return_mean\n300,1\n")
+    os.makedirs(os.path.join(cells[3].workdir, "metrics"))  # Started, with no record: not finished.
+    assert (
+        cells_status(cells)
+        == "Cells finished: 3 of 8 (a cell is one task x arm x 1 seed; 2 in float32, 1 in bfloat16).\n"
+    )
+    assert cells_status(cells[4:]) == "Cells finished: 0 of 4 (a cell is one task x arm x 1 seed).\n"
