@@ -6,7 +6,11 @@ step budget with its 95% bootstrap interval (seeds resampled within each arm, `e
   (b) the same fixed temperature: `sspg-fixed - sac-fixed`;
   (c) how much of round 2's gap (`sac - sspg-fixed`, SSPG with the authors' fixed alpha against SAC as
       shipped) the learned temperature closes: `sspg - sspg-fixed`, and its share of that gap.
-A question whose arms are not all there yet (cells in progress) is left out and named.
+A question whose arms are not all there yet (cells in progress) is left out and named. A difference
+between two arms that both score under `NEITHER` of the most an episode scores is marked: neither
+learns there, so its sign says nothing about the algorithms. Where round 2 had a gap, the reading
+says whose it was: the fixed temperature's where SAC at the same alpha falls behind SAC too and
+(b) is not behind, SSPG's own where (b) is behind.
 
 Where cells of different precisions meet in a difference, the precision control answers what the
 precision alone does: `sac-float32 - sac`, the same agent and protocol in float32 and bfloat16
@@ -21,6 +25,7 @@ from eval.table import MIN_SEEDS, REPS, _at, mean_difference, precision_of, verd
 
 LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
 CONTROL = ("sac-float32", "sac")  # The precision control: sac in float32 against sac as the study ran it.
+NEITHER = 0.05  # Both arms' means under this share of `norm`: neither learns on that task.
 QUESTIONS = (
     ("(a) learned alpha: sspg - sac", LEARNED),
     ("(b) fixed alpha 0.2: sspg-fixed - sac-fixed", FIXED),
@@ -73,8 +78,10 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
                 d = mean_difference(arms[sspg], arms[sac])
                 across = _across(groups, env, sspg, sac)
                 crossed |= bool(across)
-                row.append(_diff(d) + (f" ({across[2:]})" if across else ""))
-                clause = f"{env.split(':')[-1]} ({d[0]:+.0f}{across})"
+                neither = _neither(arms[sspg], arms[sac], norm)
+                notes = ", ".join(n for n in (across[2:], neither) if n)
+                row.append(_diff(d) + (f" ({notes})" if notes else ""))
+                clause = f"{env.split(':')[-1]} ({d[0]:+.0f}{across}{f', {neither}' if neither else ''})"
                 verdicts[question].setdefault(verdict(d[1], d[2]), []).append(clause)
             else:
                 row.append("-")
@@ -95,6 +102,8 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
     lines.append(_aggregate_row(scores, envs, norm))
     lines.append("")
     lines.append(_reading(verdicts, shares, scores, envs, norm, step))
+    if whose := _whose_gap(groups, scores, envs, norm):
+        lines.append("\n" + whose)
     if crossed:
         lines.append(
             "\nA difference marked with two precisions (`bfloat16 against float32`) compares cells that trained in "
@@ -133,6 +142,48 @@ def precision_control(groups, step: int) -> str:
             f"is not at {step} steps yet: read these as possibly confounded."
         )
     return " ".join(sentences)
+
+
+def _neither(a: np.ndarray, b: np.ndarray, norm: float) -> str:
+    """`"neither learns: both under <bar>"` where both arms' means are under `NEITHER` of `norm`, else ""."""
+    bar = NEITHER * norm
+    return f"neither learns: both under {bar:g}" if a.mean() < bar and b.mean() < bar else ""
+
+
+def _whose_gap(groups, scores, envs, norm: float) -> str:
+    """Whose round 2's gap was, per task that had one: the fixed temperature's or SSPG's (see the module)."""
+    temperature, sspg, unclear = [], [], []
+    for env in envs:
+        arms, task = scores[env], env.split(":")[-1]
+        if not all(a in arms for a in ("sac", *FIXED)):
+            continue
+        gap = mean_difference(arms["sac"], arms["sspg-fixed"])
+        if verdict(gap[1], gap[2]) != "ahead":
+            continue
+        b = mean_difference(*(arms[a] for a in FIXED))
+        fixed_sac = mean_difference(arms["sac"], arms["sac-fixed"])
+        if verdict(b[1], b[2]) == "behind":
+            sspg.append(f"{task} ((b) {b[0]:+.0f}{_across(groups, env, *FIXED)})")
+        elif verdict(fixed_sac[1], fixed_sac[2]) == "ahead":
+            neither = "; neither fixed-alpha arm learns" if _neither(*(arms[a] for a in FIXED), norm) else ""
+            across = _across(groups, env, "sac", "sac-fixed")
+            temperature.append(f"{task} (sac - sac-fixed {fixed_sac[0]:+.0f}{across}{neither})")
+        else:
+            unclear.append(task)
+    parts = []
+    if temperature:
+        parts.append(
+            f"on {', '.join(temperature)}, SAC with the same fixed alpha falls behind SAC as shipped too and (b) is "
+            "not behind: there the gap is the fixed temperature's, not SSPG's"
+        )
+    if sspg:
+        parts.append(f"on {', '.join(sspg)}, SSPG is behind SAC at the same fixed alpha: there the gap is SSPG's own")
+    if unclear:
+        parts.append(f"on {', '.join(unclear)}, these intervals do not say")
+    if not parts:
+        return ""
+    where = "every task" if not (sspg or unclear) else "the tasks"
+    return f"Whose round 2's gap was, on {where} where SSPG with alpha fixed at 0.2 was behind sac: {'; '.join(parts)}."
 
 
 def _across(groups, env: str, a: str, b: str) -> str:

@@ -1,6 +1,7 @@
 """The 2x2 temperature study's table and reading, from hand-made returns whose answers are known."""
 
 import numpy as np
+import pytest
 
 from benchmarks.temperature_study import aggregate_difference, study
 
@@ -39,6 +40,50 @@ def test_each_question_is_answered_by_its_pair_and_the_share_of_round_twos_gap()
     )
     assert "over all 2 tasks, " in text
     assert "Arms not yet" not in text
+
+
+SAC, SSPG_FIXED = _seeds(800, 810, 790, 805, 795), _seeds(10, 11, 12, 11, 11)  # Round 2's gap: 789.
+# Whose round 2's gap was on a task, by how SAC at the same fixed alpha (and SAC) scored there.
+WHOSE = [
+    (
+        "SAC at alpha 0.2 fails as SSPG does: the temperature's",
+        SAC,
+        _seeds(12, 14, 10, 13, 11),
+        "on walker-walk (sac - sac-fixed +788; neither fixed-alpha arm learns), SAC with the same fixed alpha "
+        "falls behind SAC as shipped too and (b) is not behind: there the gap is the fixed temperature's, not SSPG's.",
+    ),
+    (
+        "SAC at alpha 0.2 learns: SSPG's own",
+        SAC,
+        _seeds(700, 710, 690, 705, 695),
+        "on the tasks where SSPG with alpha fixed at 0.2 was behind sac: on walker-walk ((b) -689), SSPG is behind "
+        "SAC at the same fixed alpha: there the gap is SSPG's own.",
+    ),
+    (
+        "SAC and SAC at alpha 0.2 too spread to tell apart from either: not said",
+        _seeds(400, 1000, 700, 900, 500),
+        _seeds(0, 1000, 20, 900, 10),
+        "on walker-walk, these intervals do not say.",
+    ),
+]
+
+
+@pytest.mark.parametrize("sac,sac_fixed,said", [w[1:] for w in WHOSE], ids=[w[0] for w in WHOSE])
+def test_whose_round_twos_gap_was_is_read_from_sac_at_the_same_fixed_alpha(sac, sac_fixed, said):
+    walker = {"sac": sac, "sspg-fixed": SSPG_FIXED, "sac-fixed": sac_fixed, "sspg": sac}
+    text = study({("dmc:walker-walk", arm): seeds for arm, seeds in walker.items()}, STEP)
+    assert said in text
+    cartpole = {"sac": SAC, "sspg-fixed": SAC, "sac-fixed": SAC, "sspg": SAC}  # No gap: no sentence.
+    assert "Whose round 2's gap" not in study({("dmc:cartpole-swingup", a): s for a, s in cartpole.items()}, STEP)
+
+
+def test_a_difference_between_two_arms_that_both_fail_is_marked():
+    arms = {"sac": SAC, "sspg-fixed": _seeds(40, 45, 42, 44, 43), "sac-fixed": _seeds(1, 2, 3, 2, 2), "sspg": SAC}
+    text = study({("dmc:cheetah-run", arm): seeds for arm, seeds in arms.items()}, STEP)
+    row = next(line for line in text.splitlines() if line.startswith("| dmc:cheetah-run"))
+    assert row.split("|")[3].strip().endswith(": ahead (neither learns: both under 50)")
+    assert "sspg-fixed is ahead of sac-fixed on cheetah-run (+41, neither learns: both under 50)" in text
+    assert "(a) learned" not in text and "neither learns: both under 50" not in row.split("|")[2]
 
 
 def test_an_arm_still_running_leaves_its_questions_open_and_is_named():
