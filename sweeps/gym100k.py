@@ -10,12 +10,15 @@ it), one torch thread per cell, two cells at a time; deterministic evaluation (`
 episodes) every 10k steps on a separate environment, training-episode returns in train.csv beside
 it. One table, one budget: 300k stays `sweeps/gym300k.py`'s, in its own folder.
 
-What it costs (an estimate until the first cell's `cell.json` measures it): a five-seed float32
-group trains about 140 seed-steps per second on both cores of the 2-core Xeon with the compiled
-update (`benchmarks/results/throughput_float32.txt`, Walker2d-v5) and the update alone runs at
-0.55x that on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a
-cell, 1.7 h for 500k seed-steps, about 1.8 h with its evaluations: two cells a session, the 12
-cells in about six sessions.
+What it costs. The estimate made before any cell ran: a five-seed float32 group trains about 140
+seed-steps per second on both cores of the 2-core Xeon with the compiled update
+(`benchmarks/results/throughput_float32.txt`, Walker2d-v5) and the update alone runs at 0.55x that
+on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a cell, 1.7 h
+for 500k seed-steps, about 1.8 h with its evaluations. Measured so far, on a 2-core Xeon (Ice Lake,
+AVX-512), the first two cells (Hopper-v5 `sac` and `sspg-fixed`) two at a time, one thread each,
+past their first 10k steps: 14-16 steps a second per cell, 70-80 seed-steps a second (train.csv's
+`steps_per_second`), so about 2 h a cell once its evaluations are in. Two cells a session, the 12
+cells in about six sessions. A finished cell's `cell.json` has its `run_seconds`.
 """
 
 from ml_collections import config_dict
