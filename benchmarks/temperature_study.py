@@ -70,12 +70,13 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
     lines = [header, "|---|---|---|---|---|---|"]
     verdicts: dict[str, dict[str, list[str]]] = {q: {} for q, _ in QUESTIONS}
     shares, pending = [], set()
+    whose: dict[str, list[str]] = {}  # Whose round 2's gap was: {"temperature" | "sspg" | "unclear": tasks}.
     crossed = False
     for env in envs:
-        arms, row = scores[env], [env]
+        arms, row, diffs = scores[env], [env], {}
         for question, (sspg, sac) in QUESTIONS:
             if sspg in arms and sac in arms:
-                d = mean_difference(arms[sspg], arms[sac])
+                d = diffs[(sspg, sac)] = mean_difference(arms[sspg], arms[sac])
                 across = _across(groups, env, sspg, sac)
                 crossed |= bool(across)
                 neither = _neither(arms[sspg], arms[sac], norm)
@@ -97,13 +98,16 @@ def study(groups, step: int, norm: float = 1000.0) -> str:
             row += [_diff(closed), share]
         else:
             row += ["-", "-"]
+        if gap and verdict(gap[1], gap[2]) == "ahead" and FIXED in diffs:
+            kind, clause = _whose_task(groups, env, arms, diffs[FIXED], norm)
+            whose.setdefault(kind, []).append(clause)
         pending.update(a for a in ("sac", "sspg-fixed", "sspg") if a not in arms)
         lines.append("| " + " | ".join(row) + " |")
     lines.append(_aggregate_row(scores, envs, norm))
     lines.append("")
     lines.append(_reading(verdicts, shares, scores, envs, norm, step))
-    if whose := _whose_gap(groups, scores, envs, norm):
-        lines.append("\n" + whose)
+    if whose:
+        lines.append("\n" + _whose_gap(whose))
     if crossed:
         lines.append(
             "\nA difference marked with two precisions (`bfloat16 against float32`) compares cells that trained in "
@@ -150,39 +154,34 @@ def _neither(a: np.ndarray, b: np.ndarray, norm: float) -> str:
     return f"neither learns: both under {bar:g}" if a.mean() < bar and b.mean() < bar else ""
 
 
-def _whose_gap(groups, scores, envs, norm: float) -> str:
-    """Whose round 2's gap was, per task that had one: the fixed temperature's or SSPG's (see the module)."""
-    temperature, sspg, unclear = [], [], []
-    for env in envs:
-        arms, task = scores[env], env.split(":")[-1]
-        if not all(a in arms for a in ("sac", *FIXED)):
-            continue
-        gap = mean_difference(arms["sac"], arms["sspg-fixed"])
-        if verdict(gap[1], gap[2]) != "ahead":
-            continue
-        b = mean_difference(*(arms[a] for a in FIXED))
-        fixed_sac = mean_difference(arms["sac"], arms["sac-fixed"])
-        if verdict(b[1], b[2]) == "behind":
-            sspg.append(f"{task} ((b) {b[0]:+.0f}{_across(groups, env, *FIXED)})")
-        elif verdict(fixed_sac[1], fixed_sac[2]) == "ahead":
-            neither = "; neither fixed-alpha arm learns" if _neither(*(arms[a] for a in FIXED), norm) else ""
-            across = _across(groups, env, "sac", "sac-fixed")
-            temperature.append(f"{task} (sac - sac-fixed {fixed_sac[0]:+.0f}{across}{neither})")
-        else:
-            unclear.append(task)
+def _whose_task(groups, env: str, arms, b: tuple[float, float, float], norm: float) -> tuple[str, str]:
+    """Whose round 2's gap on `env` (which had one) was, from (b) and `sac - sac-fixed`: `(kind, clause)`."""
+    task = env.split(":")[-1]
+    if verdict(b[1], b[2]) == "behind":
+        return "sspg", f"{task} ((b) {b[0]:+.0f}{_across(groups, env, *FIXED)})"
+    fixed_sac = mean_difference(arms["sac"], arms["sac-fixed"])
+    if verdict(fixed_sac[1], fixed_sac[2]) != "ahead":
+        return "unclear", task
+    neither = "; neither fixed-alpha arm learns" if _neither(*(arms[a] for a in FIXED), norm) else ""
+    across = _across(groups, env, "sac", "sac-fixed")
+    return "temperature", f"{task} (sac - sac-fixed {fixed_sac[0]:+.0f}{across}{neither})"
+
+
+def _whose_gap(whose: dict[str, list[str]]) -> str:
+    """The sentence of `_whose_task`'s answers: the fixed temperature's gap, SSPG's own, or not said."""
     parts = []
-    if temperature:
+    if "temperature" in whose:
         parts.append(
-            f"on {', '.join(temperature)}, SAC with the same fixed alpha falls behind SAC as shipped too and (b) is "
-            "not behind: there the gap is the fixed temperature's, not SSPG's"
+            f"on {', '.join(whose['temperature'])}, SAC with the same fixed alpha falls behind SAC as shipped too and "
+            "(b) is not behind: there the gap is the fixed temperature's, not SSPG's"
         )
-    if sspg:
-        parts.append(f"on {', '.join(sspg)}, SSPG is behind SAC at the same fixed alpha: there the gap is SSPG's own")
-    if unclear:
-        parts.append(f"on {', '.join(unclear)}, these intervals do not say")
-    if not parts:
-        return ""
-    where = "every task" if not (sspg or unclear) else "the tasks"
+    if "sspg" in whose:
+        parts.append(
+            f"on {', '.join(whose['sspg'])}, SSPG is behind SAC at the same fixed alpha: there the gap is SSPG's own"
+        )
+    if "unclear" in whose:
+        parts.append(f"on {', '.join(whose['unclear'])}, these intervals do not say")
+    where = "every task" if set(whose) == {"temperature"} else "the tasks"
     return f"Whose round 2's gap was, on {where} where SSPG with alpha fixed at 0.2 was behind sac: {'; '.join(parts)}."
 
 

@@ -16,8 +16,10 @@ seed-steps per second on both cores of the 2-core Xeon with the compiled update
 on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a cell, 1.7 h
 for 500k seed-steps, about 1.8 h with its evaluations. Measured so far, on a 2-core Xeon (Ice Lake,
 AVX-512), the first two cells (Hopper-v5 `sac` and `sspg-fixed`) two at a time, one thread each,
-past their first 10k steps: 14-16 steps a second per cell, 70-80 seed-steps a second (train.csv's
-`steps_per_second`), so about 2 h a cell once its evaluations are in. Two cells a session, the 12
+past their first 10k steps: 14-16 steps a second per cell, 70-80 seed-steps a second (the
+`steps_per_second` of their train.csv while they ran, which is committed with each cell once it
+finishes; until then this is a reading of running cells, not a record), so about 2 h a cell once
+its evaluations are in. Two cells a session, the 12
 cells in about six sessions. A finished cell's `cell.json` has its `run_seconds`.
 """
 
