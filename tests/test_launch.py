@@ -11,6 +11,7 @@ import time
 import pytest
 import torch
 
+from launch.loggers.csv import read_rows
 from launch.training import checkpoints
 from launch.training.train import ConfigError, train
 from tests.fakes import kill_at_checkpoint, smoke_config
@@ -101,8 +102,13 @@ def test_sigterm_writes_a_final_checkpoint_and_exits_143(tmp_path):
         f"--config.workdir={workdir}",
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not checkpoints.list_checkpoints(os.path.join(workdir, "checkpoints")):
+    # Signalled once training is past the periodic checkpoint at step 200 (a training row past it is on
+    # disk): a signal right after that checkpoint would stop the run at 200 and test nothing.
+    train_csv = os.path.join(workdir, "metrics", "train.csv")
+    seen, deadline = 0, time.time() + 120
+    while time.time() < deadline and seen <= 200:
+        if os.path.exists(train_csv):
+            seen = max([int(float(r["step"])) for r in read_rows(train_csv)[1]], default=0)
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=120)
@@ -110,7 +116,8 @@ def test_sigterm_writes_a_final_checkpoint_and_exits_143(tmp_path):
     assert "Stopped by SIGTERM" in out and "Done:" not in out
     final = os.path.realpath(os.path.join(workdir, "checkpoints", "latest"))
     state = torch.load(final, weights_only=True)
-    assert state["loop"]["total_steps"] == int(os.path.basename(final)[5:-3]) > 200
+    # Written where the run stopped: at or past every step it had logged, not the periodic one before.
+    assert state["loop"]["total_steps"] == int(os.path.basename(final)[5:-3]) >= seen > 200
 
 
 BAD_CONFIGS = [
