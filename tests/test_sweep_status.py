@@ -31,6 +31,12 @@ def _train_csv(workdir, step):
     _write(os.path.join(workdir, "metrics", "train.csv"), f"step,episode_return\n100,1\n{step},2\n")
 
 
+def _clocked_train_csv(workdir, rows):
+    """train.csv with the run's clock: `rows` of (step, wall_time)."""
+    body = "".join(f"{step},1,{wall}\n" for step, wall in rows)
+    _write(os.path.join(workdir, "metrics", "train.csv"), "step,episode_return,wall_time\n" + body)
+
+
 def _checkpoint(workdir, step):
     _write(os.path.join(workdir, "checkpoints", f"ckpt-{step}.pt"), "")  # Its name is what is read.
 
@@ -55,6 +61,20 @@ CASES = [
         lambda w: (_train_csv(w, 250), _checkpoint(w, 100), _checkpoint(w, 200)),
         "partial",
         f"{CELL}: at step 250 of 300 (train.csv written 30 s ago); a rerun resumes it from its checkpoint at step 200.",
+    ),
+    (
+        # 60 steps in the 600 s from the row at 400 s (not the earlier row at 100 s) to the last: 0.1 a second.
+        "training, its rate over the last 10 minutes of its clock and the time left at it",
+        lambda w: _clocked_train_csv(w, [(10, 100.0), (180, 400.0), (200, 700.0), (240, 1000.0)]),
+        "partial",
+        f"{CELL}: at step 240 of 300 (train.csv written 30 s ago; 0.1 steps/s over the last 10 min, 10 min to go); "
+        "no checkpoint yet: a rerun starts it again.",
+    ),
+    (
+        "training for less than 10 minutes of its clock: no rate yet",
+        lambda w: _clocked_train_csv(w, [(10, 100.0), (60, 400.0)]),
+        "partial",
+        f"{CELL}: at step 60 of 300 (train.csv written 30 s ago); no checkpoint yet: a rerun starts it again.",
     ),
     (
         "finished, its cost across resumes",

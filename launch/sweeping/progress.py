@@ -2,7 +2,8 @@
 
 Nothing is locked or written, so it reads a campaign while its driver runs, from another shell or
 another machine sharing the folder. A running cell is told from a stopped one by how long ago its
-training log was written, which is all its files say.
+training log was written, which is all its files say; its rate is read from the run's clock
+(`wall_time`) in train.csv, so evaluations are counted in it and a stop between resumes is not.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import time
 from launch.loggers import read_rows
 from launch.sweeping import grid
 from launch.training import checkpoints
+
+RATE_WINDOW = 600.0  # Seconds of the run's clock a rate is read over: several episodes, a recent pace.
 
 
 def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
@@ -29,8 +32,13 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
         return "not started", f"{cell.name}: not started."
     steps, parts = cell.config["num_steps"], []
     if trained is not None:
-        step, written = trained
-        parts.append(f"at step {step} of {steps} (train.csv written {_ago(now - written)} ago)")
+        step, written, rate = trained
+        pace = (
+            f"; {rate:.1f} steps/s over the last {_ago(RATE_WINDOW)}, {_ago((steps - step) / rate)} to go"
+            if rate
+            else ""
+        )
+        parts.append(f"at step {step} of {steps} (train.csv written {_ago(now - written)} ago{pace})")
     if saved:
         parts.append(f"a rerun resumes it from its checkpoint at step {checkpoints.step_of(saved[-1])}")
     else:
@@ -58,13 +66,33 @@ def _run_seconds(record: dict) -> float | None:
     return max(times) if times else None
 
 
-def _last_training_row(cell: grid.Cell) -> tuple[int, float] | None:
-    """The first seed's last training step and when its train.csv was written, or None before its first episode."""
+def _last_training_row(cell: grid.Cell) -> tuple[int, float, float | None] | None:
+    """The first seed's last training step, when its train.csv was written and its rate in steps per second
+    over the last `RATE_WINDOW` of the run's clock (None without two rows that far apart), or None before its
+    first episode."""
     path = os.path.join(grid.seed_workdirs(cell)[0], "metrics", "train.csv")
     if not os.path.exists(path):
         return None
     rows = read_rows(path)[1]
-    return (int(float(rows[-1]["step"])), os.path.getmtime(path)) if rows else None
+    if not rows:
+        return None
+    last = rows[-1]
+    return int(float(last["step"])), os.path.getmtime(path), _rate(rows)
+
+
+def _rate(rows: list[dict[str, str]]) -> float | None:
+    """Steps per second between the last row and the latest row at least `RATE_WINDOW` before it on the
+    run's clock; None where the run is younger than that or its rows have no clock."""
+    try:
+        clock = [(float(r["wall_time"]), float(r["step"])) for r in rows]
+    except (KeyError, ValueError):
+        return None
+    end_time, end_step = clock[-1]
+    earlier = [(t, s) for t, s in clock if t <= end_time - RATE_WINDOW]
+    if not earlier:
+        return None
+    start_time, start_step = earlier[-1]
+    return (end_step - start_step) / (end_time - start_time) if end_step > start_step else None
 
 
 def _ago(seconds: float) -> str:
