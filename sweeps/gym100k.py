@@ -14,13 +14,14 @@ What it costs. The estimate made before any cell ran: a five-seed float32 group 
 seed-steps per second on both cores of the 2-core Xeon with the compiled update
 (`benchmarks/results/throughput_float32.txt`, Walker2d-v5) and the update alone runs at 0.55x that
 on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a cell, 1.7 h
-for 500k seed-steps, about 1.8 h with its evaluations. Measured so far, on a 2-core Xeon (Ice Lake,
-AVX-512), the first two cells (Hopper-v5 `sac` and `sspg-fixed`) two at a time, one thread each,
-past their first 10k steps: 14-16 steps a second per cell, 70-80 seed-steps a second (the
-`steps_per_second` of their train.csv while they ran, which is committed with each cell once it
-finishes; until then this is a reading of running cells, not a record), so about 2 h a cell once
-its evaluations are in. Two cells a session, the 12
-cells in about six sessions. A finished cell's `cell.json` has its `run_seconds`.
+for 500k seed-steps, about 1.8 h with its evaluations. Measured: the first two cells (Hopper-v5
+`sac` and `sspg-fixed`), two at a time, one thread each, on a 2-core Xeon with AMX (model 167),
+took 4958 s and 4859 s on the run's clock (`run_seconds` in their `cell.json`), about 20 steps a
+second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On the 2-core Ice
+Lake Xeon (AVX-512, no AMX) of an earlier session the same two cells ran at 14-16 steps a second
+while they ran (a reading of their train.csv; that machine was not kept and the cells were run
+again here), so about 2 h a cell there. Two to four cells a session, the 12 cells in three to
+six sessions.
 """
 
 from ml_collections import config_dict
