@@ -354,7 +354,8 @@ def test_wall_time_carries_over_a_resume(tmp_path):
     save_edited_checkpoint({**state, "wall_time": 86400.0}, path)
     summary = train(smoke_config(tmp_path, num_steps=400))
     last = float((tmp_path / "run" / "metrics" / "eval.csv").read_text().splitlines()[-1].split(",")[-1])
-    assert 86400.0 < last <= summary["wall_time"] < 86400.0 + 600
+    # The CSV keeps 6 significant digits (86400.66 is written 86400.7): the summary is compared as written.
+    assert 86400.0 < last <= float(f"{summary['wall_time']:.6g}") and summary["wall_time"] < 86400.0 + 600
 
 
 # --- A full disk -----------------------------------------------------------------------------------

@@ -224,7 +224,8 @@ def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_p
     rows = _rows(os.path.join(cell, "metrics", "eval.csv"))
     assert [int(r["step"]) for r in rows] == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
     # Its cost counts the part before the stop: the run's clock, as its last evaluation read it.
-    assert record["run_seconds"] >= float(rows[-1]["wall_time"]) > saved["wall_time"]
+    # As the CSV writes it (6 significant digits, which may round the last evaluation's clock up).
+    assert float(f"{record['run_seconds']:.6g}") >= float(rows[-1]["wall_time"]) > saved["wall_time"]
 
 
 class _LateStartingRay:
