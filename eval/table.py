@@ -365,7 +365,52 @@ def reading(groups, budgets, baseline: str, reference: Reference | None = None) 
         when = f"At {steps.pop()} steps" if len(steps) == 1 else "At each task's last evaluation"
         sentences.append(f"{when}, by the 95% interval of its mean return minus {baseline}'s, {'; '.join(clauses)}.")
     published = _against_published(tasks, baseline, (reference or Reference({}, ())).published)
-    return " ".join(sentences + published)
+    return " ".join(sentences + _steadiness(groups, tasks, baseline) + published)
+
+
+LOOKBACK = 2  # Evaluations before the budget that an ahead or behind verdict is checked against.
+
+
+def _steadiness(groups, tasks: list[TaskResult], baseline: str) -> list[str]:
+    """One sentence: whether each ahead or behind verdict is also the verdict at the `LOOKBACK` evaluations
+    before its budget (with 5 seeds a single evaluation can decide it: one seed's jump moves a mean far)."""
+    unsteady, counts = [], set()
+    for task in tasks:
+        for agent, (_, low, high) in sorted(task.differences.items()):
+            here = verdict(low, high)
+            if here == "cannot tell apart":
+                continue
+            before = []
+            for step in _steps_before(groups, task.env, (agent, baseline), task.step):
+                ours, theirs = _at(groups[task.env, agent], step), _at(groups[task.env, baseline], step)
+                if min(len(ours), len(theirs)) >= MIN_SEEDS:
+                    d, lo, hi = mean_difference(ours, theirs)
+                    before.append((step, verdict(lo, hi), d))
+            if not before:
+                continue
+            counts.add(len(before))
+            if any(v != here for _, v, _ in before):
+                at = "; ".join(f"at {step} steps {v}, {d:+.0f}" for step, v, d in before)
+                unsteady.append(f"{agent} {here} on {task.env.split(':')[-1]} at {task.step} steps ({at})")
+    if not counts:
+        return []
+    n = f"{counts.pop()}" if len(counts) == 1 else f"up to {LOOKBACK}"
+    evaluations = "evaluation" if n == "1" else "evaluations"
+    if not unsteady:
+        return [f"Each ahead or behind verdict is also the verdict at the {n} {evaluations} before its budget."]
+    return [
+        f"Checked against the {n} {evaluations} before its budget, a verdict that differs there is one "
+        f"evaluation's, to be read with the curves: {'; '.join(unsteady)}."
+    ]
+
+
+def _steps_before(groups, env: str, agents: tuple[str, ...], step: int) -> list[int]:
+    """The last `LOOKBACK` evaluation steps before `step` that some run of each of `agents` on `env` reached."""
+    common = None
+    for agent in agents:
+        reached = {int(x) for s in groups.get((env, agent), []) for x in s["steps"] if x < step}
+        common = reached if common is None else common & reached
+    return sorted(common or ())[-LOOKBACK:]
 
 
 def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Published, ...]) -> list[str]:

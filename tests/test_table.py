@@ -63,6 +63,8 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     assert reading == (  # Two sentences: the agents against the baseline, then the baseline against the papers.
         "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
         "and indistinguishable from it on b-run (-50). "
+        # At 1000 steps, a-run's sspg seeds are 450-470 and sac's 50-70: the same verdict.
+        "Each ahead or behind verdict is also the verdict at the 1 evaluation before its budget. "
         # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
         "Our sac, by the 95% interval of its mean over seeds, is below State SAC (a paper) on a-run (120 against "
         "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 published figures."
@@ -76,8 +78,27 @@ def test_reading_names_every_agent_in_one_sentence_and_an_agent_on_some_tasks_on
     text = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac")
     assert text == (
         "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
-        "and indistinguishable from it on b-run (-50); sspg:official is behind on b-run (-636)."
+        "and indistinguishable from it on b-run (-50); sspg:official is behind on b-run (-636). "
+        "Each ahead or behind verdict is also the verdict at the 1 evaluation before its budget."
     )
+
+
+def test_a_verdict_the_evaluations_before_the_budget_do_not_share_is_named_with_theirs(tmp_path):
+    """One seed's jump at the last evaluation makes sspg "ahead" there alone: the reading says so, with the
+    verdicts and differences of the two evaluations before it; a lead held at all three is not named."""
+    runs = tmp_path / "runs"
+    for seed in range(5):
+        fake_run(runs, "dmc:a-run", "sac", seed, [100 + seed, 100 + seed, 100 + seed, 100 + seed])
+        fake_run(runs, "dmc:a-run", "sspg", seed, [100 + seed, 100 - seed, 100 + seed, 900 + seed])
+        fake_run(runs, "dmc:b-run", "sac", seed, [10 + seed] * 4)
+        fake_run(runs, "dmc:b-run", "sspg", seed, [500 + seed] * 4)
+    text = table.reading(load_groups(find_runs([str(runs)])), [4000], "sac")
+    assert text.endswith(
+        "Checked against the 2 evaluations before its budget, a verdict that differs there is one evaluation's, "
+        "to be read with the curves: sspg ahead on a-run at 4000 steps (at 2000 steps behind, -4; "
+        "at 3000 steps cannot tell apart, +0)."
+    ), text
+    assert "b-run at" not in text
 
 
 def test_the_figure_keeps_each_agents_colour_in_every_panel_and_has_one_legend(tmp_path):
