@@ -178,16 +178,16 @@ def results(groups, budgets: list[int] | None, baseline: str | None) -> list[Tas
         agents = sorted(a for e, a in groups if e == env)
         for step in _budgets(groups, env, budgets):
             scores = {a: v for a in agents if len(v := _at(groups[env, a], step))}
-            differences = {}
-            if baseline in scores and len(scores[baseline]) >= MIN_SEEDS:
-                differences = {
-                    a: mean_difference(v, scores[baseline])
-                    for a, v in scores.items()
-                    if a != baseline and len(v) >= MIN_SEEDS
-                }
             runs = {a: len(groups[env, a]) for a in agents}
-            out.append(TaskResult(env, step, scores, runs, differences))
+            out.append(TaskResult(env, step, scores, runs, _differences(scores, baseline)))
     return out
+
+
+def _differences(scores: dict[str, np.ndarray], baseline: str | None) -> dict[str, tuple[float, float, float]]:
+    """Each agent's mean difference from `baseline` with its interval, where both have `MIN_SEEDS` seeds."""
+    if baseline not in scores or len(scores[baseline]) < MIN_SEEDS:
+        return {}
+    return {a: mean_difference(v, scores[baseline]) for a, v in scores.items() if a != baseline and len(v) >= MIN_SEEDS}
 
 
 def precision_of(groups, env: str, agent: str) -> str:
@@ -382,9 +382,9 @@ def _steadiness(groups, tasks: list[TaskResult], baseline: str) -> list[str]:
                 continue
             before = []
             for step in _steps_before(groups, task.env, (agent, baseline), task.step):
-                ours, theirs = _at(groups[task.env, agent], step), _at(groups[task.env, baseline], step)
-                if min(len(ours), len(theirs)) >= MIN_SEEDS:
-                    d, lo, hi = mean_difference(ours, theirs)
+                scores = {a: _at(groups[task.env, a], step) for a in (agent, baseline)}
+                if agent in (found := _differences(scores, baseline)):
+                    d, lo, hi = found[agent]
                     before.append((step, verdict(lo, hi), d))
             if not before:
                 continue

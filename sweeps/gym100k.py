@@ -17,11 +17,8 @@ on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per se
 for 500k seed-steps, about 1.8 h with its evaluations. Measured: the first two cells (Hopper-v5
 `sac` and `sspg-fixed`), two at a time, one thread each, on a 2-core Xeon with AMX (model 167),
 took 4958 s and 4859 s on the run's clock (`run_seconds` in their `cell.json`), about 20 steps a
-second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On the 2-core Ice
-Lake Xeon (AVX-512, no AMX) of an earlier session the same two cells ran at 14-16 steps a second
-while they ran (a reading of their train.csv; that machine was not kept and the cells were run
-again here), so about 2 h a cell there. Two to four cells a session, the 12 cells in three to
-six sessions.
+second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations (a CPU without AMX may
+be slower: each cell's `cell.json` names the CPU it ran on). Two to four cells a session (two at a time).
 """
 
 from ml_collections import config_dict
