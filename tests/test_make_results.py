@@ -64,3 +64,31 @@ def test_the_status_line_counts_finished_cells_by_the_precision_they_ran_in(tmp_
         == "Cells finished: 3 of 8 (a cell is one task x arm x 1 seed; 2 in float32, 1 in bfloat16).\n"
     )
     assert cells_status(cells[4:]) == "Cells finished: 0 of 4 (a cell is one task x arm x 1 seed).\n"
+
+
+def _sweep_files_and_their_folders():
+    """Each sweep file with the results folder its docstring's command names (`--dir=benchmarks/results/...`)."""
+    import re
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    for path in sorted((root / "sweeps").glob("*.py")):
+        found = re.search(r"--dir=(benchmarks/results/\S+)", path.read_text())
+        if found:
+            yield path, root / found.group(1)
+
+
+def test_every_committed_campaign_folder_is_claimed_by_its_sweep_file():
+    """A clone can finish a committed campaign with the command RESULTS.md names: the folder's `sweep.json`
+    must be there and be its sweep file's (a folder of cells without one is refused at the door)."""
+    import runpy
+
+    from launch.sweeping import grid
+
+    checked = 0
+    for sweep_file, folder in _sweep_files_and_their_folders():
+        if not folder.is_dir():
+            continue  # Not started: the first run makes it.
+        assert (folder / grid.SWEEP_FILE).is_file(), f"{folder} holds cells but no {grid.SWEEP_FILE}"
+        grid.claim(str(folder), runpy.run_path(str(sweep_file))["get_config"]())  # Raises if not this sweep's.
+        checked += 1
+    assert checked >= 3  # dmc100k, dmc100k_official and gym100k are committed.

@@ -129,3 +129,47 @@ def test_status_reads_a_sweep_whose_driver_holds_its_folder_and_writes_nothing(t
     assert "dmc:point_reach-easy sac seed 1: not started." in lines
     assert lines[-1] == "8 cells: 0 finished, 1 partial, 7 not started."
     assert sorted(os.listdir(directory)) == before  # No sweep.json claimed, no other folder made.
+
+
+@pytest.fixture
+def no_bfloat16(monkeypatch):
+    """A machine without bfloat16 matmuls (an AVX2-only CPU), whatever this one has."""
+    from agents import precision
+
+    monkeypatch.setattr(precision, "bfloat16_supported", lambda device: False)
+
+
+def _begun_in_bfloat16(directory):
+    """The one cell, begun in bfloat16 on another machine (its config.json and a checkpoint), re-expanded."""
+    (cell,) = _cells(directory)
+    _write(os.path.join(cell.workdir, "config.json"), json.dumps({"precision": "bfloat16"}))
+    _checkpoint(cell.workdir, 200)
+    (cell,) = _cells(directory)  # The cell keeps its saved precision whatever the sweep asks.
+    assert cell.config["precision"] == "bfloat16"
+    return cell
+
+
+def test_status_names_a_partial_cell_in_a_precision_this_machine_lacks(tmp_path, no_bfloat16):
+    cell = _begun_in_bfloat16(tmp_path / "out")
+    assert progress.describe(cell, now=NOW) == (
+        "partial",
+        f"{CELL}: a rerun resumes it from its checkpoint at step 200; "
+        "it began in bfloat16, which this machine cannot run.",
+    )
+
+
+def test_a_sweep_skips_a_cell_in_a_precision_this_machine_lacks_in_one_line_and_keeps_its_files(
+    tmp_path, no_bfloat16, capsys
+):
+    from launch import sweep
+
+    cell = _begun_in_bfloat16(tmp_path / "out")
+    before = sorted(os.listdir(cell.workdir))
+    assert sweep._sweep([cell], str(tmp_path / "out")) == 0  # Nothing left to run: no Ray is started.
+    out = capsys.readouterr().out.splitlines()
+    assert out == [
+        f"1 cells in {tmp_path / 'out'}: 0 finished, 1 to run.",
+        f"skipped {CELL}: it began in bfloat16, which this machine has no matmuls for; it resumes on one that "
+        "has them (or delete its folder to rerun it in the sweep's precision).",
+    ]
+    assert sorted(os.listdir(cell.workdir)) == before  # Its checkpoint is kept for a machine that has them.

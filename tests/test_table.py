@@ -230,3 +230,35 @@ def test_an_aggregate_leaves_out_a_task_whose_normaliser_is_near_zero(tmp_path, 
     # The two tasks left, each divided by its best mean: sspg's seeds x/920 on a-run, x/650 on b-run.
     scores = np.concatenate([np.array(SSPG["dmc:a-run"]) / 920, np.array(SSPG["dmc:b-run"]) / 650])
     assert f"| sspg | 2 x 5 | {scores.mean():.3f} [" in text
+
+
+def _set_precision(run, precision: str):
+    config = json.loads((run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps({**config, "precision": precision}))
+
+
+def test_a_table_of_mixed_precision_cells_names_each_rows_precision_and_the_crossed_comparisons(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    for seed in range(5):  # sac's a-run cell ran in bfloat16; every other cell (no field: float32) did not.
+        _set_precision(runs / f"sac-dmc_a-run-seed{seed}", "bfloat16")
+    groups = load_groups(find_runs([str(runs)]))
+    text = table.tables(groups, [2000], baseline="sac")
+    a_run = text[text.index("### dmc:a-run") : text.index("### dmc:b-run")]
+    assert "| agent | seeds | precision | mean [95% CI] |" in a_run
+    assert _row(text, "### dmc:a-run", "sac").startswith("| sac | 5 | bfloat16 | ")
+    assert _row(text, "### dmc:a-run", "sspg").startswith("| sspg | 5 | float32 | ")
+    assert _row(text, "### dmc:b-run", "sac").startswith("| sac | 5 | float32 | ")
+    # The reading marks the one comparison that crosses precisions, and only that one.
+    assert table.reading(groups, [2000], "sac").startswith(
+        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run "
+        "(+800, float32 against bfloat16) and indistinguishable from it on b-run (-50)."
+    )
+
+
+def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    for run in runs.iterdir():
+        _set_precision(run, "bfloat16")  # One precision, whichever: nothing to tell rows apart by.
+    groups = load_groups(find_runs([str(runs)]))
+    assert "precision" not in table.tables(groups, [2000], baseline="sac")
+    assert "against" not in table.reading(groups, [2000], "sac")
