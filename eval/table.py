@@ -31,6 +31,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from eval.plot import RunError, find_runs, has_rows, load_groups  # noqa: E402
 
 REPS = 5000  # Bootstrap resamples.
+KINDS = ("published", "measured")  # What a reference figure set is; its rows and marks say which.
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +43,7 @@ class Published:
     step: int | None  # None: the source does not state it (only training returns may lack it).
     scores: dict[str, tuple[float, float | None]]
     spread: str = "std"  # What the ± is, as the source reports it.
+    kind: str = "published"  # Or "measured": a run someone made with this protocol, not a paper's or repository's.
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +69,12 @@ def load_reference(path: str) -> Reference:
             raise RunError(f"--reference {path}: {where} is {value!r}, not a finite number.")
         return float(value)
 
+    def kind(p) -> str:
+        value = p.get("kind", "published")
+        if value not in KINDS:
+            raise RunError(f"--reference {path}: {p['agent']!r} has kind {value!r}; it must be one of {KINDS}.")
+        return value
+
     try:
         with open(path) as f:
             raw = json.load(f)
@@ -84,6 +92,7 @@ def load_reference(path: str) -> Reference:
                     for env, v in p["scores"].items()
                 },
                 spread=str(p.get("spread", "std")),
+                kind=kind(p),
             )
 
         published = tuple(figures(p) for p in raw.get("published", []))
@@ -234,7 +243,7 @@ def tables(groups, budgets, reference: Reference | None = None, baseline: str | 
                 mean, spread = p.scores[task.env]
                 shown = _num(mean) + (f" ± {_num(spread)} ({p.spread})" if spread is not None else "")
                 lines.append(
-                    f"| {p.agent}, published ({p.source}) | - |{' - |' if mixed else ''} {shown} | - |"
+                    f"| {p.agent}, {p.kind} ({p.source}) | - |{' - |' if mixed else ''} {shown} | - |"
                     + (" - |" if with_baseline else "")
                 )
         short = [a for a, v in task.scores.items() if len(v) < task.runs[a]]
@@ -330,7 +339,7 @@ def _aggregate_lines(envs, finals, norm, used, complete, agents, reference: Refe
     for p in reference.published:
         if all(e in p.scores for e in envs):
             mean = np.mean([p.scores[e][0] / norm[e] for e in envs])
-            lines.append(f"| {p.agent}, published ({p.source}) | {len(envs)} x - | {mean:.3f} | - |")
+            lines.append(f"| {p.agent}, {p.kind} ({p.source}) | {len(envs)} x - | {mean:.3f} | - |")
     left = [a for a in agents if a not in complete]
     if left:
         lines.append(f"\nNot in the aggregate (not run on every task): {', '.join(left)}.")
@@ -438,8 +447,8 @@ def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
     if not total:
         return []
     if not parts:
-        return [f"Our {baseline}'s 95% interval over seeds includes every published figure ({total})."]
-    rest = f"; it includes the other {level} of {total} published figures" if level else ""
+        return [f"Our {baseline}'s 95% interval over seeds includes every figure it is held against ({total})."]
+    rest = f"; it includes the other {level} of {total} figures" if level else ""
     return [f"Our {baseline}, by the 95% interval of its mean over seeds, is {'; '.join(parts)}{rest}."]
 
 
@@ -480,7 +489,7 @@ def draw(groups, reference: Reference | None = None, budget: int | None = None):
     published = [p for p in reference.published if budget is None or p.step <= budget]
     named = [(p.agent, p.source) for p in published]  # Sets that differ only in their budget name it.
     published_labels = [
-        f"{p.agent}{f' at {_steps(p.step)}' if named.count((p.agent, p.source)) > 1 else ''}, published ({p.source})"
+        f"{p.agent}{f' at {_steps(p.step)}' if named.count((p.agent, p.source)) > 1 else ''}, {p.kind} ({p.source})"
         for p in published
     ]
     rows = (len(envs) + 2) // 3  # At most 3 panels a row, the rows filled evenly (4 tasks: 2 x 2).

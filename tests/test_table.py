@@ -67,7 +67,7 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
         "Each ahead or behind verdict is also the verdict at the 1 evaluation before its budget. "
         # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
         "Our sac, by the 95% interval of its mean over seeds, is below State SAC (a paper) on a-run (120 against "
-        "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 published figures."
+        "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 figures."
     )
 
 
@@ -187,6 +187,10 @@ def test_an_agents_intervals_do_not_move_when_another_agent_joins_the_table():
         ('{"published": [{"agent": "x"}]}', "is not a reference file (KeyError"),
         ('{"normalise": {"dmc:a-run": 0}}', "every normalising score must be positive"),
         ('{"normalise": {"dmc:a-run": 1000}}', "no normalising score for dmc:b-run"),
+        (
+            '{"published": [{"agent": "x", "source": "s", "step": 1, "scores": {}, "kind": "guessed"}]}',
+            "'x' has kind 'guessed'; it must be one of ('published', 'measured')",
+        ),
     ],
 )
 def test_table_bad_reference_is_one_line(tmp_path, capsys, content, fragment):
@@ -262,3 +266,14 @@ def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
     groups = load_groups(find_runs([str(runs)]))
     assert "precision" not in table.tables(groups, [2000], baseline="sac")
     assert "against" not in table.reading(groups, [2000], "sac")
+
+
+def test_a_measured_figure_set_is_labelled_measured_not_published(tmp_path):
+    """A run someone made with the protocol (one seed of another library) is not a paper's figure."""
+    runs = _sweep(tmp_path / "runs")
+    ref = _reference(tmp_path / "ref.json", kind="measured")  # The first set, State SAC, becomes measured.
+    out = str(tmp_path / "r")
+    assert table.main([str(runs), "--reference", ref, "--baseline", "sac", "--out", out]) == 0
+    text = open(out + ".md").read()
+    assert "| State SAC, measured (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
+    assert "| SAC, published (a CSV) | - |" in text
