@@ -266,9 +266,9 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
         return []
     agents = sorted({a for _, a in groups})
     complete = [a for a in agents if all((e, a) in groups for e in envs)]
-    finals = {}
+    finals, steps = {}, {}
     for env in envs:
-        step = _budgets(groups, env, budgets)[-1]
+        step = steps[env] = _budgets(groups, env, budgets)[-1]
         finals[env] = {a: _at(groups[env, a], step) for a in complete}
         if any(len(v) == 0 for v in finals[env].values()):
             return [f"No aggregate yet: not every agent has step {step} on {env}.\n"]
@@ -294,7 +294,7 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
             envs = [e for e in envs if e not in noisy]
             if len(envs) < 2:
                 return [f"No aggregate: {note}\n"]
-    lines = _aggregate_lines(envs, finals, norm, used, complete, agents, reference)
+    lines = _aggregate_lines(envs, steps, finals, norm, used, complete, agents, reference)
     return lines + ([note] if note else []) + [""]
 
 
@@ -313,8 +313,9 @@ def _near_zero(values: np.ndarray, mean: float, largest: float) -> str:
     return ""
 
 
-def _aggregate_lines(envs, finals, norm, used, complete, agents, reference: Reference) -> list[str]:
-    """The aggregate's table over `envs`, each task's returns divided by `norm[env]` (`used` says how)."""
+def _aggregate_lines(envs, steps, finals, norm, used, complete, agents, reference: Reference) -> list[str]:
+    """The aggregate's table over `envs` at `steps[env]`, each task's returns divided by `norm[env]` (`used`
+    says how); a published set joins it where it has every task at the aggregate's budget."""
     seeds = min(len(finals[e][a]) for e in envs for a in complete)
     scores = {a: np.stack([finals[e][a][:seeds] / norm[e] for e in envs], axis=1) for a in complete}
     points, intervals = _estimates(scores)
@@ -337,7 +338,7 @@ def _aggregate_lines(envs, finals, norm, used, complete, agents, reference: Refe
             f"{iqm:.3f} [{low[1]:.3f}, {high[1]:.3f}] |"
         )
     for p in reference.published:
-        if all(e in p.scores for e in envs):
+        if all(e in p.scores and p.step == steps[e] for e in envs):  # Another budget's figures are not these.
             mean = np.mean([p.scores[e][0] / norm[e] for e in envs])
             lines.append(f"| {p.agent}, {p.kind} ({p.source}) | {len(envs)} x - | {mean:.3f} | - |")
     left = [a for a in agents if a not in complete]

@@ -277,3 +277,20 @@ def test_a_measured_figure_set_is_labelled_measured_not_published(tmp_path):
     text = open(out + ".md").read()
     assert "| State SAC, measured (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
     assert "| SAC, published (a CSV) | - |" in text
+
+
+def test_the_aggregate_holds_published_sets_of_its_own_budget_only(tmp_path):
+    """A reference with one agent's figures at two budgets: a table at 2000 steps aggregates the 2000 ones."""
+    runs = _sweep(tmp_path / "runs")
+    ref = json.loads(open(_reference(tmp_path / "ref.json")).read())
+    ref["published"].append(
+        {"agent": "SAC", "source": "a CSV", "step": 1000, "scores": {"dmc:a-run": 1000, "dmc:b-run": 1000}}
+    )
+    (tmp_path / "ref.json").write_text(json.dumps(ref))
+    out = str(tmp_path / "r")
+    assert table.main([str(runs), "--reference", str(tmp_path / "ref.json"), "--baseline", "sac", "--out", out]) == 0
+    text = open(out + ".md").read()
+    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("At 2000 steps")]
+    assert [line for line in aggregate.splitlines() if "published" in line] == [
+        "| SAC, published (a CSV) | 2 x - | 0.500 | - |"  # (300 + 700) / 2 / 1000; not the 1000-step set's 1.000.
+    ]
