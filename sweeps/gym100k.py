@@ -17,8 +17,10 @@ on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per se
 for 500k seed-steps, about 1.8 h with its evaluations. Measured: the first two cells (Hopper-v5
 `sac` and `sspg-fixed`), two at a time, one thread each, on a 2-core Xeon with AMX (model 167),
 took 4958 s and 4859 s on the run's clock (`run_seconds` in their `cell.json`), about 20 steps a
-second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations (a CPU without AMX may
-be slower: each cell's `cell.json` names the CPU it ran on). Two to four cells a session (two at a time).
+second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On a 2-core AMD EPYC with
+AVX2 only, the same way, Walker2d-v5 `sac` and `sspg-fixed` took 7177 s and 7122 s, about 14-15 steps a
+second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Two to four cells a
+session (two at a time).
 """
 
 from ml_collections import config_dict
