@@ -265,7 +265,7 @@ def _fidelity(root: str) -> list[str]:
 DMC100K = ("dmc100k", "dmc100k_official")  # The two sweeps' --dir under benchmarks/results/.
 DMC100K_FLAGS = ["--reference", "benchmarks/dmc100k_reference.json", "--baseline", "sac", "--steps", "100000"]
 DMC100K_OUT = "benchmarks/results/dmc100k/results"
-GYM_REFERENCE = "benchmarks/gym300k_reference.json"  # SimbaV2's SAC at 100k and 300k, SB3's, the paper's Table 1.
+GYM_REFERENCE = "benchmarks/gym300k_reference.json"  # SimbaV2 SAC (100k, 300k), jaxrl and SB3 SAC (100k), Table 1.
 GYM_BUDGETS = {"gym100k": [100_000], "gym300k": [100_000, 300_000]}  # Each sweep's tables; its last is its own.
 
 
@@ -395,8 +395,10 @@ def _gym(name: str) -> list[str]:
         f"float32, {budget} steps; deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a "
         f"separate environment.{early} Intervals as DMC-100k's. Published SAC figures, and the aggregate's "
         "normalising scores, are SimbaV2's SAC baseline at the same budgets on Gym **v4** "
-        f"(`{GYM_REFERENCE}`); beside them at 100k, a measured point, not a published one: "
-        "Stable-Baselines3's SAC on v5 with our protocol's 10k random steps first, one seed. "
+        f"(`{GYM_REFERENCE}`); beside them at 100k, jaxrl's SAC curves on Gym **v2** (10 seeds) and a measured "
+        "point, not a published one: Stable-Baselines3's SAC on v5, one seed, placed among our seeds rather than "
+        "held against our mean. Both take 10k random steps first, as ours, but make no update during them, where "
+        "ours (as the authors' code) update from step 257. "
         f"Run: `python launch/sweep.py --sweep=sweeps/{name}.py "
         f"--dir=benchmarks/results/{name}` (finished cells are skipped); regenerate the table and figure: "
         f"`{_table_command((name,), flags, out)}`, and this page: `python benchmarks/make_results.py`.\n"

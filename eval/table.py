@@ -44,6 +44,7 @@ class Published:
     scores: dict[str, tuple[float, float | None]]
     spread: str = "std"  # What the ± is, as the source reports it.
     kind: str = "published"  # Or "measured": a run someone made with this protocol, not a paper's or repository's.
+    seeds: int | None = None  # The runs each figure is the mean of, where the source says; 1 is a run, not a mean.
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +59,8 @@ class Reference:
 def load_reference(path: str) -> Reference:
     """Reads a reference file: `{"normalise": {env: score}, "published": [{agent, source, step, scores}],
     "published_training": [...]}`, the last key's figures being returns of the last training episode
-    (their `step` may be null where the source does not state it).
+    (their `step` may be null where the source does not state it). A set may say `kind` (`KINDS`) and
+    `seeds`, the runs each of its figures is the mean of (1: a single run, held against our seeds, not our mean).
 
     Each score is a mean or `[mean, spread]`; every key is optional. Raises RunError, in one line.
     """
@@ -68,6 +70,12 @@ def load_reference(path: str) -> Reference:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise RunError(f"--reference {path}: {where} is {value!r}, not a finite number.")
         return float(value)
+
+    def seeds(p) -> int | None:
+        value = p.get("seeds")
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+            raise RunError(f"--reference {path}: {p['agent']!r} has seeds {value!r}; it must be a whole number >= 1.")
+        return value
 
     def kind(p) -> str:
         value = p.get("kind", "published")
@@ -93,6 +101,7 @@ def load_reference(path: str) -> Reference:
                 },
                 spread=str(p.get("spread", "std")),
                 kind=kind(p),
+                seeds=seeds(p),
             )
 
         published = tuple(figures(p) for p in raw.get("published", []))
@@ -374,7 +383,8 @@ def reading(groups, budgets, baseline: str, reference: Reference | None = None) 
     if clauses:
         when = f"At {steps.pop()} steps" if len(steps) == 1 else "At each task's last evaluation"
         sentences.append(f"{when}, by the 95% interval of its mean return minus {baseline}'s, {'; '.join(clauses)}.")
-    published = _against_published(tasks, baseline, (reference or Reference({}, ())).published)
+    sets = (reference or Reference({}, ())).published
+    published = _against_published(tasks, baseline, sets) + _against_single_runs(tasks, baseline, sets)
     return " ".join(sentences + _steadiness(groups, tasks, baseline) + published)
 
 
@@ -427,6 +437,8 @@ def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
     """One sentence: the baseline's mean against every published figure, where our seeds' interval excludes it."""
     parts, level, total = [], 0, 0
     for published in sets:
+        if published.seeds == 1:  # One draw: `_against_single_runs` places it among our seeds.
+            continue
         by = {"below": [], "above": []}
         for task in tasks:
             if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
@@ -451,6 +463,39 @@ def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
         return [f"Our {baseline}'s 95% interval over seeds includes every figure it is held against ({total})."]
     rest = f"; it includes the other {level} of {total} figures" if level else ""
     return [f"Our {baseline}, by the 95% interval of its mean over seeds, is {'; '.join(parts)}{rest}."]
+
+
+def _against_single_runs(tasks: list[TaskResult], baseline: str, sets: tuple[Published, ...]) -> list[str]:
+    """One sentence: each single-run figure placed among the baseline's seeds, with no verdict.
+
+    A run is one draw of its algorithm's return, not a mean: held against our mean's interval it would be
+    read as an exact mean. Among our n seeds, one run of the same distribution lies above (or below) all
+    of them with chance 1 in n + 1, so with 5 seeds no single run can say "below" at 95%.
+    """
+    parts = []
+    for published in sets:
+        if published.seeds != 1:
+            continue
+        places = []
+        for task in tasks:
+            if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
+                continue
+            ours, theirs = task.scores[baseline], published.scores[task.env][0]
+            n, above = len(ours), int((ours > theirs).sum())
+            name = task.env.split(":")[-1]
+            if 0 < above < n or n < MIN_SEEDS:
+                places.append(f"among them on {name} ({theirs:.0f}; {above} of {n} above it)")
+            else:
+                side = "above" if above == 0 else "below"
+                places.append(
+                    f"{side} all {n} on {name} ({theirs:.0f} against {ours.min():.0f} to {ours.max():.0f}; "
+                    f"chance 1 in {n + 1} for one run of the same distribution)"
+                )
+        if places:
+            parts.append(f"{published.agent} ({published.source}) lies {', '.join(places)}")
+    if not parts:
+        return []
+    return [f"Held against our {baseline}'s seeds, not its mean, as a single run is one draw: {'; '.join(parts)}."]
 
 
 def figure(groups, out: str, reference: Reference | None = None, budget: int | None = None) -> None:

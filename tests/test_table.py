@@ -191,6 +191,14 @@ def test_an_agents_intervals_do_not_move_when_another_agent_joins_the_table():
             '{"published": [{"agent": "x", "source": "s", "step": 1, "scores": {}, "kind": "guessed"}]}',
             "'x' has kind 'guessed'; it must be one of ('published', 'measured')",
         ),
+        (
+            '{"published": [{"agent": "x", "source": "s", "step": 1, "scores": {}, "seeds": 0}]}',
+            "'x' has seeds 0; it must be a whole number >= 1",
+        ),
+        (
+            '{"published": [{"agent": "x", "source": "s", "step": 1, "scores": {}, "seeds": "10"}]}',
+            "'x' has seeds '10'; it must be a whole number >= 1",
+        ),
     ],
 )
 def test_table_bad_reference_is_one_line(tmp_path, capsys, content, fragment):
@@ -294,3 +302,41 @@ def test_the_aggregate_holds_published_sets_of_its_own_budget_only(tmp_path):
     assert [line for line in aggregate.splitlines() if "published" in line] == [
         "| SAC, published (a CSV) | 2 x - | 0.500 | - |"  # (300 + 700) / 2 / 1000; not the 1000-step set's 1.000.
     ]
+
+
+def test_a_single_run_is_placed_among_the_baselines_seeds_not_held_against_its_mean(tmp_path):
+    """One run of another SAC is one draw: our mean's interval excluding it says nothing. It is placed among
+    our seeds, where one run of the same distribution lies above (or below) all n with chance 1 in n + 1."""
+    runs = _sweep(tmp_path / "runs")  # sac: a-run 100-140, b-run 450-850.
+    ref = json.loads(open(_reference(tmp_path / "ref.json")).read())
+    ref["published"] = [
+        {
+            "agent": "SB3",
+            "source": "one run",
+            "step": 2000,
+            "seeds": 1,
+            "kind": "measured",
+            "scores": {"dmc:a-run": 125, "dmc:b-run": 900},
+        },
+        {"agent": "Low", "source": "one run too", "step": 2000, "seeds": 1, "scores": {"dmc:a-run": 50}},
+    ]
+    (tmp_path / "ref.json").write_text(json.dumps(ref))
+    reading = table.reading(
+        load_groups(find_runs([str(runs)])), [2000], "sac", table.load_reference(str(tmp_path / "ref.json"))
+    )
+    assert "interval of its mean over seeds" not in reading  # Neither set is a mean: no verdict against ours.
+    assert reading.endswith(
+        "Held against our sac's seeds, not its mean, as a single run is one draw: SB3 (one run) lies among them "
+        "on a-run (125; 2 of 5 above it), above all 5 on b-run (900 against 450 to 850; chance 1 in 6 for one "
+        "run of the same distribution); Low (one run too) lies below all 5 on a-run (50 against 100 to 140; "
+        "chance 1 in 6 for one run of the same distribution)."
+    ), reading
+
+
+def test_a_mean_of_several_runs_is_still_held_against_our_mean(tmp_path):
+    """`seeds` above 1 (or unsaid) keeps the interval verdict; only a single run is placed among seeds."""
+    runs = _sweep(tmp_path / "runs")
+    ref = _reference(tmp_path / "ref.json", seeds=10)  # State SAC: a-run 500, a mean of 10 runs.
+    reading = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac", table.load_reference(ref))
+    assert "is below State SAC (a paper) on a-run (120 against 500)" in reading
+    assert "single run" not in reading
