@@ -433,6 +433,13 @@ def _steps_before(groups, env: str, agents: tuple[str, ...], step: int) -> list[
     return sorted(common or ())[-LOOKBACK:]
 
 
+def _held(tasks: list[TaskResult], baseline: str, published: Published):
+    """`(task, our baseline's returns, their figure)` for each task that `published` has a figure for at its step."""
+    for task in tasks:
+        if task.step == published.step and task.env in published.scores and baseline in task.scores:
+            yield task, task.scores[baseline], published.scores[task.env][0]
+
+
 def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Published, ...]) -> list[str]:
     """One sentence: the baseline's mean against every published figure, where our seeds' interval excludes it."""
     parts, level, total = [], 0, 0
@@ -440,10 +447,7 @@ def _against_published(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
         if published.seeds == 1:  # One draw: `_against_single_runs` places it among our seeds.
             continue
         by = {"below": [], "above": []}
-        for task in tasks:
-            if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
-                continue
-            ours, theirs = task.scores[baseline], published.scores[task.env][0]
+        for task, ours, theirs in _held(tasks, baseline, published):
             _, low, high = mean_difference(ours, np.array([theirs]))  # The published mean is one fixed point.
             total += 1
             if low > 0 or high < 0:
@@ -477,10 +481,7 @@ def _against_single_runs(tasks: list[TaskResult], baseline: str, sets: tuple[Pub
         if published.seeds != 1:
             continue
         places = []
-        for task in tasks:
-            if task.step != published.step or task.env not in published.scores or baseline not in task.scores:
-                continue
-            ours, theirs = task.scores[baseline], published.scores[task.env][0]
+        for task, ours, theirs in _held(tasks, baseline, published):
             n, above = len(ours), int((ours > theirs).sum())
             name = task.env.split(":")[-1]
             if 0 < above < n or n < MIN_SEEDS:
