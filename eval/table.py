@@ -23,6 +23,7 @@ import json
 import math
 import os
 import sys
+import textwrap
 from typing import Any
 
 import numpy as np
@@ -508,6 +509,9 @@ def figure(groups, out: str, reference: Reference | None = None, budget: int | N
     plt.close(fig)
 
 
+LEGEND_WIDTH = 70  # Characters a line of a published set's legend label holds: under a panel's width in small text.
+
+
 def _steps(step: int) -> str:
     return f"{step // 1000}k" if step % 1000 == 0 else str(step)
 
@@ -535,12 +539,14 @@ def draw(groups, reference: Reference | None = None, budget: int | None = None):
         agent_labels[a] = f"{a} (n={n[0]})" if len(n) == 1 else f"{a} (n={n[0]}-{n[-1]})"
     published = [p for p in reference.published if budget is None or p.step <= budget]
     named = [(p.agent, p.source) for p in published]  # Sets that differ only in their budget name it.
-    published_labels = [
-        f"{p.agent}{f' at {_steps(p.step)}' if named.count((p.agent, p.source)) > 1 else ''}, {p.kind} ({p.source})"
-        for p in published
-    ]
     rows = (len(envs) + 2) // 3  # At most 3 panels a row, the rows filled evenly (4 tasks: 2 x 2).
     cols = (len(envs) + rows - 1) // rows
+    # A legend column is a panel wide (5 in, about 70 characters of small text with the mark): the sources'
+    # long names wrap inside it rather than widening the figure past its panels.
+    budgets = [f" at {_steps(p.step)}" if named.count((p.agent, p.source)) > 1 else "" for p in published]
+    published_labels = [
+        textwrap.fill(f"{p.agent}{at}, {p.kind} ({p.source})", width=LEGEND_WIDTH) for p, at in zip(published, budgets)
+    ]
     fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.4 * rows + 0.8), squeeze=False)
     handles: dict[str, Any] = {}
     for ax, env in zip(axes.flat, envs):
@@ -571,10 +577,10 @@ def draw(groups, reference: Reference | None = None, budget: int | None = None):
     # Agents first, then the published sets, each in its own order (not the order the panels first show them).
     labels = [k for k in [*agent_labels.values(), *published_labels] if k in handles]
     ncol = min(cols, len(labels))  # A column of the legend a panel wide: the published sets' labels are long.
-    fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=ncol, fontsize="small")
-    legend_rows = (len(labels) + ncol - 1) // ncol
-    height = fig.get_size_inches()[1]
-    fig.tight_layout(rect=(0, (0.2 * legend_rows + 0.1) / height, 1, 1))  # About 0.2 in a row of small text.
+    legend = fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=ncol, fontsize="small")
+    fig.canvas.draw()  # The legend's height as drawn (wrapped labels take several lines) is what the panels leave.
+    legend_height = legend.get_window_extent().height / fig.dpi
+    fig.tight_layout(rect=(0, (legend_height + 0.1) / fig.get_size_inches()[1], 1, 1))
     return fig
 
 

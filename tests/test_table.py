@@ -142,6 +142,22 @@ def test_the_figure_leaves_out_published_figures_past_its_budget_and_names_the_b
     assert len(within.axes) == 4 and {ax.get_subplotspec().get_geometry()[:2] for ax in within.axes} == {(2, 2)}
 
 
+def test_the_figure_wraps_long_sources_so_its_legend_is_no_wider_than_its_panels(tmp_path):
+    runs = _sweep(tmp_path / "runs")
+    path = tmp_path / "ref.json"
+    long = " ".join(["a CSV of a paper's baseline, its protocol and its version said at length"] * 3)
+    sets = [{"agent": f"SAC {i}", "source": long, "step": 4000, "scores": {"dmc:a-run": 300}} for i in range(3)]
+    path.write_text(json.dumps({"published": sets}))
+    fig = table.draw(load_groups(find_runs([str(runs)])), table.load_reference(str(path)))
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert all(len(line) <= table.LEGEND_WIDTH for label in labels for line in label.splitlines())
+    assert labels[-1].replace("\n", " ") == f"SAC 2, published ({long})"
+    fig.canvas.draw()
+    legend, panels = fig.legends[0].get_window_extent(), [ax.get_window_extent() for ax in fig.axes]
+    assert legend.width <= fig.bbox.width
+    assert legend.y1 < min(p.y0 for p in panels)  # Below every panel, and their axis labels fit above it.
+
+
 def test_table_names_seeds_short_of_the_budget(tmp_path):
     runs = _sweep(tmp_path / "runs", short_seed=True)
     out = str(tmp_path / "results")
