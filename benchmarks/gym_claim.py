@@ -5,17 +5,20 @@ a verdict per task from the 95% bootstrap interval of an SSPG arm's mean evaluat
 SAC's (`eval.table.results`): the claim holds for an arm when it is behind on no task, and is
 not decided while a task has no verdict yet. Where an arm is behind, `behind_reasons` says what
 its learner logs against SAC's on that task (no per-task tuning follows from it). The paper's own
-metric, the return of the last training episode, is set beside its Table 1 (Gym v2) with that caveat.
+metric, the return of the last training episode, is set beside its Table 1 (Gym v2) with that caveat,
+and read by the same intervals (`training_reading`): training episodes act on the policy's samples,
+evaluation on `tanh(mu)`, so the two metrics can disagree, and the page says where.
 """
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
 from benchmarks.learner_stats import LearnerStats
-from eval.table import Published, results, verdict
+from eval.table import MIN_SEEDS, Published, mean_difference, results, verdict
 
 SSPG_ARMS = ("sspg", "sspg-fixed")
 
@@ -26,23 +29,87 @@ def claim(groups, step: int, tasks: int, baseline: str = "sac", arms=SSPG_ARMS) 
     sentences = []
     for arm in arms:
         verdicts = {t.env.split(":")[-1]: verdict(*t.differences[arm][1:]) for t in found if arm in t.differences}
-        if not verdicts:
+        if verdicts:
+            sentences.append(_claim(arm, verdicts, tasks, baseline))
+    return " ".join(sentences)
+
+
+def _claim(arm: str, verdicts: dict[str, str], tasks: int, baseline: str) -> str:
+    """Whether `arm`, with a verdict per task so far, is behind `baseline` on none of `tasks` tasks."""
+    behind = [env for env, v in verdicts.items() if v == "behind"]
+    if behind:
+        return f"For {arm} the paper's claim does not hold here: it is behind {baseline} on {', '.join(behind)}."
+    if len(verdicts) < tasks:
+        return (
+            f"For {arm} the claim is not decided yet: {len(verdicts)} of the {tasks} tasks have a verdict so far, "
+            f"and it is behind {baseline} on none of them ({', '.join(verdicts)})."
+        )
+    return (
+        f"For {arm} the paper's claim holds here: it is ahead of or indistinguishable from {baseline} on "
+        f"all {tasks} tasks."
+    )
+
+
+def training_reading(
+    returns: dict[str, dict[str, np.ndarray]],
+    groups,
+    stats: dict[tuple[str, str], LearnerStats],
+    step: int,
+    tasks: int,
+    baseline: str = "sac",
+    arms=SSPG_ARMS,
+) -> str:
+    """The paper's metric read as the evaluations are: a verdict per task, where it differs, and the claim.
+
+    `returns` is `last_training_returns`'. Training episodes act on the policy's samples and evaluation on
+    `tanh(mu)`, so where the two verdicts differ the sentence gives both policies' entropy beside the
+    uniform policy's: a temperature that keeps the samples wide costs training returns, not evaluation's.
+    """
+    evaluation = {t.env: t.differences for t in results(groups, [step], baseline)}
+    sentences = []
+    for arm in arms:
+        found = {}  # {env: (verdict, difference, our mean, baseline's mean)}
+        for env in sorted(returns):
+            ours, theirs = returns[env].get(arm), returns[env].get(baseline)
+            if ours is None or theirs is None or min(len(ours), len(theirs)) < MIN_SEEDS:
+                continue
+            difference, low, high = mean_difference(ours, theirs)
+            found[env] = (verdict(low, high), difference, ours.mean(), theirs.mean())
+        if not found:
             continue
-        behind = [env for env, v in verdicts.items() if v == "behind"]
-        if behind:
-            sentences.append(
-                f"For {arm} the paper's claim does not hold here: it is behind {baseline} on {', '.join(behind)}."
+        by = {"ahead": [], "behind": [], "cannot tell apart": []}
+        for env, (v, difference, ours, theirs) in found.items():
+            name = env.split(":")[-1]
+            by[v].append(
+                f"{name} ({difference:+.0f})"
+                if v != "behind"
+                else f"{name} ({difference:+.0f}: {ours:.0f} against {theirs:.0f})"
             )
-        elif len(verdicts) < tasks:
+        parts = [f"ahead on {', '.join(by['ahead'])}"] * bool(by["ahead"])
+        parts += [f"behind on {', '.join(by['behind'])}"] * bool(by["behind"])
+        parts += [f"indistinguishable from it on {', '.join(by['cannot tell apart'])}"] * bool(by["cannot tell apart"])
+        listed = parts[0] if len(parts) == 1 else f"{'; '.join(parts[:-1])}; and {parts[-1]}"
+        sentences.append(
+            f"Read as the evaluations are (the 95% interval of its mean over seeds minus {baseline}'s), {arm} is "
+            f"{listed}."
+        )
+        for env, (v, *_) in found.items():
+            other = evaluation.get(env, {}).get(arm)
+            if other is None or verdict(*other[1:]) == v:
+                continue
+            name, ours, theirs = env.split(":")[-1], stats.get((env, arm)), stats.get((env, baseline))
+            why = ""
+            if ours is not None and theirs is not None:
+                why = (
+                    f": its policy's entropy is {ours.entropy:.2f} against {baseline}'s {theirs.entropy:.2f} "
+                    f"(uniform {ours.action_dims * math.log(2):.2f}), and training episodes act on its samples, "
+                    "evaluation on `tanh(mu)`"
+                )
             sentences.append(
-                f"For {arm} the claim is not decided yet: {len(verdicts)} of the {tasks} tasks have a verdict so far, "
-                f"and it is behind {baseline} on none of them ({', '.join(verdicts)})."
+                f"On {name} it differs from the evaluation's verdict ({verdict(*other[1:])}, {other[0]:+.0f}){why}."
             )
-        else:
-            sentences.append(
-                f"For {arm} the paper's claim holds here: it is ahead of or indistinguishable from {baseline} on "
-                f"all {tasks} tasks."
-            )
+        said = _claim(arm, {e.split(":")[-1]: f[0] for e, f in found.items()}, tasks, baseline)
+        sentences.append("On the paper's metric, " + said[0].lower() + said[1:])
     return " ".join(sentences)
 
 

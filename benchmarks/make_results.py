@@ -369,7 +369,14 @@ def _dmc100k() -> list[str]:
 
 def _gym(name: str) -> list[str]:
     """A Gymnasium table (the paper's claim) at its sweep's budget, from its logs, as DMC-100k's."""
-    from benchmarks.gym_claim import SSPG_ARMS, behind_reasons, claim, last_training_returns, training_table
+    from benchmarks.gym_claim import (
+        SSPG_ARMS,
+        behind_reasons,
+        claim,
+        last_training_returns,
+        training_reading,
+        training_table,
+    )
     from benchmarks.learner_stats import learner_stats
     from eval.plot import agent_label, find_runs, load_groups
     from eval.table import load_reference
@@ -408,8 +415,10 @@ def _gym(name: str) -> list[str]:
         return [heading, protocol, status]
     groups = load_groups(find_runs(dirs))
     stats = learner_stats(dirs, steps)
-    reading = f"The paper's claim, by the same intervals at {budget} steps: " + (
-        claim(groups, steps, len(sweep.envs)) or "no arm has a verdict yet."
+    reading = (
+        f"The paper's claim, by the same intervals on evaluation returns at {budget} steps (its own metric, "
+        "the last training episode, is read below): "
+        + (claim(groups, steps, len(sweep.envs)) or "no arm has a verdict yet.")
     )
     reasons = behind_reasons(groups, stats, steps)
     if reasons:
@@ -427,6 +436,9 @@ def _gym(name: str) -> list[str]:
         f"not state (its curves run past 300k), so they say where ours stand, not who wins.\n\n"
         + training_table(returns, paper[0] if paper else None, arms)
     )
+    said = training_reading(returns, groups, stats, steps, len(sweep.envs))
+    if said:
+        training += "\n" + said + "\n"
     figure = f"![Gymnasium curves](benchmarks/results/{name}/results.png)\n"
     return [heading, protocol, status, page, figure, reading + "\n", training, _learners(stats, steps)]
 

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from benchmarks.gym_claim import behind_reasons, claim, last_training_returns, training_table
+from benchmarks.gym_claim import behind_reasons, claim, last_training_returns, training_reading, training_table
 from benchmarks.learner_stats import LearnerStats, learner_stats
 from eval.plot import agent_label, find_runs, load_groups
 from eval.table import Published, load_reference, reading
@@ -146,3 +146,31 @@ def test_the_lead_clause_names_the_first_statistic_that_sets_an_arm_apart(ours, 
     from benchmarks.gym_claim import _why
 
     assert _why(ours, _stats()) == lead
+
+
+def _entropy_stats(entropy: float) -> LearnerStats:
+    return LearnerStats(3, 8, 0.2, entropy, 100.0, 0.0, 2.0, None, False)
+
+
+def test_the_paper_metric_is_read_by_the_same_interval_and_says_where_it_differs_from_evaluation(tmp_path):
+    """On Ant sspg-fixed evaluates ahead (2000 against 1000) but trains behind (its samples: 100 against 700)."""
+    for seed, offset in enumerate((0, 10, -10)):
+        for env, sac, fixed in (("gym:Ant-v5", 700, 100), ("gym:Hopper-v5", 1000, 1005)):
+            _run(tmp_path, env, "sac", seed, 1000 + offset, [(299_900, sac + offset)])
+            _run(tmp_path, env, "sspg-fixed", seed, 2000 + offset, [(299_900, fixed + offset)])
+    returns = last_training_returns(find_runs([str(tmp_path)]), 300_000, agent_label)
+    stats = {("gym:Ant-v5", "sspg-fixed"): _entropy_stats(3.1), ("gym:Ant-v5", "sac"): _entropy_stats(-8.0)}
+    text = training_reading(returns, _groups(tmp_path), stats, 300_000, len(TASKS))
+    assert text.startswith(
+        "Read as the evaluations are (the 95% interval of its mean over seeds minus sac's), sspg-fixed is behind "
+        "on Ant-v5 (-600: 100 against 700); and indistinguishable from it on Hopper-v5 (+5)."
+    ), text
+    assert (
+        "On Ant-v5 it differs from the evaluation's verdict (ahead, +1000): its policy's entropy is 3.10 against "
+        "sac's -8.00 (uniform 5.55)" in text
+    )
+    assert "On Hopper-v5 it differs from the evaluation's verdict (ahead, +1000). On" in text  # No learner logs.
+    assert text.endswith(
+        "On the paper's metric, for sspg-fixed the paper's claim does not hold here: it is behind sac on Ant-v5."
+    )
+    assert "For sspg " not in text and "sspg is" not in text  # An arm with no runs says nothing.
