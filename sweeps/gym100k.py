@@ -19,8 +19,9 @@ for 500k seed-steps, about 1.8 h with its evaluations. Measured: the first two c
 took 4958 s and 4859 s on the run's clock (`run_seconds` in their `cell.json`), about 20 steps a
 second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On a 2-core AMD EPYC with
 AVX2 only, the same way, Walker2d-v5 `sac` and `sspg-fixed` took 7177 s and 7122 s, about 14-15 steps a
-second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Two to four cells a
-session (two at a time).
+second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Ant-v5 is the slowest: its
+`sac` and `sspg-fixed` cells there, resumed at steps 24900 and 26400, ran the rest in 6151 s and 6072 s,
+about 12 steps a second a cell, 2.3 h a cell. Two to four cells a session (two at a time).
 """
 
 from ml_collections import config_dict
