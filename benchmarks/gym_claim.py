@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 from benchmarks.learner_stats import LearnerStats
-from eval.table import MIN_SEEDS, Published, mean_difference, results, verdict
+from eval.table import MIN_SEEDS, Published, mean_difference, results, verdict, verdicts_clause
 
 SSPG_ARMS = ("sspg", "sspg-fixed")
 
@@ -85,13 +85,9 @@ def training_reading(
                 if v != "behind"
                 else f"{name} ({difference:+.0f}: {ours:.0f} against {theirs:.0f})"
             )
-        parts = [f"ahead on {', '.join(by['ahead'])}"] * bool(by["ahead"])
-        parts += [f"behind on {', '.join(by['behind'])}"] * bool(by["behind"])
-        parts += [f"indistinguishable from it on {', '.join(by['cannot tell apart'])}"] * bool(by["cannot tell apart"])
-        listed = parts[0] if len(parts) == 1 else f"{'; '.join(parts[:-1])}; and {parts[-1]}"
         sentences.append(
             f"Read as the evaluations are (the 95% interval of its mean over seeds minus {baseline}'s), {arm} is "
-            f"{listed}."
+            f"{verdicts_clause(by)}."
         )
         for env, (v, *_) in found.items():
             other = evaluation.get(env, {}).get(arm)

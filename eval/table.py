@@ -358,6 +358,14 @@ def _aggregate_lines(envs, steps, finals, norm, used, complete, agents, referenc
     return lines
 
 
+def verdicts_clause(by: dict[str, list[str]]) -> str:
+    """`ahead on A, B and behind on C and indistinguishable from it on D`, from the tasks named per verdict."""
+    parts = [f"{k} on {', '.join(by[k])}" for k in ("ahead", "behind") if by.get(k)]
+    if by.get("cannot tell apart"):
+        parts.append(f"indistinguishable from it on {', '.join(by['cannot tell apart'])}")
+    return " and ".join(parts)
+
+
 def reading(groups, budgets, baseline: str, reference: Reference | None = None) -> str:
     """The table in two sentences: which agent is ahead of the baseline where, as far as the intervals allow;
     and, with a reference, where the baseline itself stands against the published figures (a win over a
@@ -376,10 +384,7 @@ def reading(groups, budgets, baseline: str, reference: Reference | None = None) 
                 steps.add(task.step)
         if not any(by.values()):
             continue
-        parts = [f"{k} on {', '.join(v)}" for k, v in by.items() if v and k != "cannot tell apart"]
-        if by["cannot tell apart"]:
-            parts.append(f"indistinguishable from it on {', '.join(by['cannot tell apart'])}")
-        clauses.append(f"{task_agent} is {' and '.join(parts)}")
+        clauses.append(f"{task_agent} is {verdicts_clause(by)}")
     sentences = []
     if clauses:
         when = f"At {steps.pop()} steps" if len(steps) == 1 else "At each task's last evaluation"

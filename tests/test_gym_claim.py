@@ -163,7 +163,7 @@ def test_the_paper_metric_is_read_by_the_same_interval_and_says_where_it_differs
     text = training_reading(returns, _groups(tmp_path), stats, 300_000, len(TASKS))
     assert text.startswith(
         "Read as the evaluations are (the 95% interval of its mean over seeds minus sac's), sspg-fixed is behind "
-        "on Ant-v5 (-600: 100 against 700); and indistinguishable from it on Hopper-v5 (+5)."
+        "on Ant-v5 (-600: 100 against 700) and indistinguishable from it on Hopper-v5 (+5)."
     ), text
     assert (
         "On Ant-v5 it differs from the evaluation's verdict (ahead, +1000): its policy's entropy is 3.10 against "
