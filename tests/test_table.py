@@ -153,9 +153,10 @@ def test_the_figure_wraps_long_sources_so_its_legend_is_no_wider_than_its_panels
     assert all(len(line) <= table.LEGEND_WIDTH for label in labels for line in label.splitlines())
     assert labels[-1].replace("\n", " ") == f"SAC 2, published ({long})"
     fig.canvas.draw()
-    legend, panels = fig.legends[0].get_window_extent(), [ax.get_window_extent() for ax in fig.axes]
+    renderer = fig.canvas.get_renderer()
+    legend, panels = fig.legends[0].get_window_extent(), [ax.get_tightbbox(renderer) for ax in fig.axes]
     assert legend.width <= fig.bbox.width
-    assert legend.y1 < min(p.y0 for p in panels)  # Below every panel, and their axis labels fit above it.
+    assert legend.y1 < min(p.y0 for p in panels)  # Below every panel with its axis labels.
 
 
 def test_table_names_seeds_short_of_the_budget(tmp_path):
