@@ -7,7 +7,9 @@ not decided while a task has no verdict yet. Where an arm is behind, `behind_rea
 its learner logs against SAC's on that task (no per-task tuning follows from it). The paper's own
 metric, the return of the last training episode, is set beside its Table 1 (Gym v2) with that caveat,
 and read by the same intervals (`training_reading`): training episodes act on the policy's samples,
-evaluation on `tanh(mu)`, so the two metrics can disagree, and the page says where.
+evaluation on `tanh(mu)`, so the two metrics can disagree, and the page says where. Our default (alpha
+learned) is also held against the paper's setting (alpha fixed at 0.2) task by task
+(`default_against_paper`).
 """
 
 from __future__ import annotations
@@ -109,6 +111,44 @@ def training_reading(
     return " ".join(sentences)
 
 
+def default_against_paper(
+    groups, stats: dict[tuple[str, str], LearnerStats], step: int, default: str = "sspg", paper: str = "sspg-fixed"
+) -> str:
+    """Our default (learned alpha) against the paper's setting (alpha fixed at 0.2), by the same intervals.
+
+    The evaluation's verdict per task of `default`'s mean minus `paper`'s; where they differ, both arms'
+    alpha and entropy at the last training episode: a learned alpha tuned toward -|A| acts as SAC's
+    does, where the paper's fixed 0.2 keeps the policy wider.
+    """
+    by: dict[str, list[str]] = {"ahead": [], "behind": [], "cannot tell apart": []}
+    apart = []
+    for task in results(groups, [step], paper):
+        if default not in task.differences:
+            continue
+        difference, low, high = task.differences[default]
+        name, v = task.env.split(":")[-1], verdict(low, high)
+        by[v].append(f"{name} ({difference:+.0f})")
+        ours, theirs = stats.get((task.env, default)), stats.get((task.env, paper))
+        if v != "cannot tell apart" and ours is not None and theirs is not None:
+            apart.append(
+                f"on {name} its alpha ends at {ours.alpha:.3g} with entropy {_entropy(ours)}, against {paper}'s "
+                f"{theirs.alpha:.3g} with {_entropy(theirs)}"
+            )
+    if not any(by.values()):
+        return ""
+    said = (
+        f"Our default against the paper's setting, by the same intervals ({default}'s mean evaluation return minus "
+        f"{paper}'s at {step} steps): {default} is {verdicts_clause(by)}."
+    )
+    if apart:
+        said += " Where they differ, " + "; ".join(apart) + "."
+    return said
+
+
+def _entropy(st: LearnerStats) -> str:
+    return f"{st.entropy:.2f}" + ("" if st.target is None else f" (target {st.target:g})")
+
+
 def behind_reasons(
     groups, stats: dict[tuple[str, str], LearnerStats], step: int, baseline: str = "sac", arms=SSPG_ARMS
 ) -> str:
@@ -147,16 +187,13 @@ def _why(ours: LearnerStats, theirs: LearnerStats, baseline: str = "sac") -> str
 def _against(ours: LearnerStats, theirs: LearnerStats, baseline: str) -> str:
     """Alpha (learned or fixed), entropy (against its target), log-std at bound and Q: the arm's, then baseline's."""
 
-    def entropy(st: LearnerStats) -> str:
-        return f"{st.entropy:.2f}" + ("" if st.target is None else f" (target {st.target:g})")
-
     def alpha(st: LearnerStats) -> str:
         return f"{st.alpha:.3g}" + (" fixed" if st.target is None else " learned")
 
     return (
-        f"alpha {alpha(ours)} against {baseline}'s {alpha(theirs)}, entropy {entropy(ours)} against {entropy(theirs)}, "
-        f"log-std at bound {ours.log_std_at_max:.2f} against {theirs.log_std_at_max:.2f}, Q {ours.q:.0f} against "
-        f"{theirs.q:.0f}"
+        f"alpha {alpha(ours)} against {baseline}'s {alpha(theirs)}, entropy {_entropy(ours)} against "
+        f"{_entropy(theirs)}, log-std at bound {ours.log_std_at_max:.2f} against {theirs.log_std_at_max:.2f}, "
+        f"Q {ours.q:.0f} against {theirs.q:.0f}"
     )
 
 

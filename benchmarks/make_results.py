@@ -373,6 +373,7 @@ def _gym(name: str) -> list[str]:
         SSPG_ARMS,
         behind_reasons,
         claim,
+        default_against_paper,
         last_training_returns,
         training_reading,
         training_table,
@@ -426,6 +427,9 @@ def _gym(name: str) -> list[str]:
             "\n\nWhere an arm is behind, what its learner logs at the last training episode (means over seeds): "
             + reasons
         )
+    against_paper = default_against_paper(groups, stats, steps)
+    if against_paper:
+        reading += "\n\n" + against_paper
     paper = load_reference(os.path.join(ROOT, GYM_REFERENCE)).training
     returns = last_training_returns(find_runs(dirs), steps, agent_label)
     arms = [a for a in (*SSPG_ARMS, "sac") if any(a in v for v in returns.values())]

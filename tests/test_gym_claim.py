@@ -6,7 +6,14 @@ import os
 import numpy as np
 import pytest
 
-from benchmarks.gym_claim import behind_reasons, claim, last_training_returns, training_reading, training_table
+from benchmarks.gym_claim import (
+    behind_reasons,
+    claim,
+    default_against_paper,
+    last_training_returns,
+    training_reading,
+    training_table,
+)
 from benchmarks.learner_stats import LearnerStats, learner_stats
 from eval.plot import agent_label, find_runs, load_groups
 from eval.table import Published, load_reference, reading
@@ -174,3 +181,23 @@ def test_the_paper_metric_is_read_by_the_same_interval_and_says_where_it_differs
         "On the paper's metric, for sspg-fixed the paper's claim does not hold here: it is behind sac on Ant-v5."
     )
     assert "For sspg " not in text and "sspg is" not in text  # An arm with no runs says nothing.
+
+
+def test_the_default_is_held_against_the_papers_setting_per_task_with_both_temperatures_where_they_differ(tmp_path):
+    """On Hopper sspg (learned alpha) evaluates behind sspg-fixed (1000 against 3000); on Ant level (1000, 1005)."""
+    learned = {"tune_alpha": True, "target_entropy": None}
+    fixed = {"tune_alpha": False, "alpha": 0.2}
+    common = {"q": 100, "log_std_at_max": 0.0, "mu_abs_max": 2.0}
+    for seed, offset in enumerate((0, 10, -10)):
+        for env, ours, paper in (("gym:Hopper-v5", 1000, 3000), ("gym:Ant-v5", 1000, 1005)):
+            _learner_run(tmp_path, env, "sspg", seed, ours + offset, learned, alpha=0.05, entropy=-3.0, **common)
+            _learner_run(tmp_path, env, "sspg-fixed", seed, paper + offset, fixed, alpha=0.2, entropy=1.5, **common)
+    groups = _groups(tmp_path)
+    text = default_against_paper(groups, learner_stats([str(tmp_path)], 300_000), 300_000)
+    assert text == (
+        "Our default against the paper's setting, by the same intervals (sspg's mean evaluation return minus "
+        "sspg-fixed's at 300000 steps): sspg is behind on Hopper-v5 (-2000) and indistinguishable from it on "
+        "Ant-v5 (-5). Where they differ, on Hopper-v5 its alpha ends at 0.05 with entropy -3.00 (target -3), "
+        "against sspg-fixed's 0.2 with 1.50."
+    ), text
+    assert default_against_paper(groups, {}, 300_000, paper="sac") == ""  # No sac runs: nothing to say.
