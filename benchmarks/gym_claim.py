@@ -9,7 +9,8 @@ metric, the return of the last training episode, is set beside its Table 1 (Gym 
 and read by the same intervals (`training_reading`): training episodes act on the policy's samples,
 evaluation on `tanh(mu)`, so the two metrics can disagree, and the page says where. Our default (alpha
 learned) is also held against the paper's setting (alpha fixed at 0.2) task by task
-(`default_against_paper`).
+(`default_against_paper`). Over all tasks, `aggregate_claim` gives each arm's mean over tasks of its
+difference from SAC, each task's divided by its normalising score, with the same kind of interval.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import os
 import numpy as np
 
 from benchmarks.learner_stats import LearnerStats
-from eval.table import MIN_SEEDS, Published, mean_difference, results, verdict, verdicts_clause
+from eval.table import MIN_SEEDS, Published, aggregate_difference, mean_difference, results, verdict, verdicts_clause
 
 SSPG_ARMS = ("sspg", "sspg-fixed")
 
@@ -34,6 +35,37 @@ def claim(groups, step: int, tasks: int, baseline: str = "sac", arms=SSPG_ARMS) 
         if verdicts:
             sentences.append(_claim(arm, verdicts, tasks, baseline))
     return " ".join(sentences)
+
+
+def aggregate_claim(
+    groups, step: int, normalise: dict[str, float], tasks: int, baseline: str = "sac", arms=SSPG_ARMS
+) -> str:
+    """Each arm's verdict over all `tasks` tasks: the mean over tasks of its mean return minus `baseline`'s,
+    each task's divided by `normalise[env]`, with a 95% interval resampling seeds within each task
+    (`eval.table.aggregate_difference`); an arm short of a task, or of `MIN_SEEDS` seeds on one, has none."""
+    found = [t for t in results(groups, [step], baseline) if t.env in normalise]
+    words = {
+        "ahead": f"ahead of {baseline}",
+        "behind": f"behind {baseline}",
+        "cannot tell apart": f"indistinguishable from {baseline}",
+    }
+    said = []
+    for arm in arms:
+        pairs = [
+            (t.scores[arm], t.scores[baseline], normalise[t.env])
+            for t in found
+            if arm in t.differences  # Both sides have MIN_SEEDS seeds at `step`.
+        ]
+        if len(pairs) < tasks:
+            continue
+        point, low, high = aggregate_difference([(a, b) for a, b, _ in pairs], [n for *_, n in pairs])
+        said.append(f"{arm} is {words[verdict(low, high)]} ({point:+.3f} [{low:+.3f}, {high:+.3f}])")
+    if not said:
+        return ""
+    return (
+        f"Over all {tasks} tasks (each task's mean return minus {baseline}'s, divided by its normalising score as "
+        f"in the aggregate, averaged over tasks, with its 95% interval): " + "; ".join(said) + "."
+    )
 
 
 def _claim(arm: str, verdicts: dict[str, str], tasks: int, baseline: str) -> str:

@@ -371,6 +371,7 @@ def _gym(name: str) -> list[str]:
     """A Gymnasium table (the paper's claim) at its sweep's budget, from its logs, as DMC-100k's."""
     from benchmarks.gym_claim import (
         SSPG_ARMS,
+        aggregate_claim,
         behind_reasons,
         claim,
         default_against_paper,
@@ -421,6 +422,10 @@ def _gym(name: str) -> list[str]:
         "the last training episode, is read below): "
         + (claim(groups, steps, len(sweep.envs)) or "no arm has a verdict yet.")
     )
+    reference = load_reference(os.path.join(ROOT, GYM_REFERENCE))
+    overall = aggregate_claim(groups, steps, reference.normalise, len(sweep.envs))
+    if overall:
+        reading += " " + overall
     reasons = behind_reasons(groups, stats, steps)
     if reasons:
         reading += (
@@ -430,7 +435,7 @@ def _gym(name: str) -> list[str]:
     against_paper = default_against_paper(groups, stats, steps)
     if against_paper:
         reading += "\n\n" + against_paper
-    paper = load_reference(os.path.join(ROOT, GYM_REFERENCE)).training
+    paper = reference.training
     returns = last_training_returns(find_runs(dirs), steps, agent_label)
     arms = [a for a in (*SSPG_ARMS, "sac") if any(a in v for v in returns.values())]
     training = (

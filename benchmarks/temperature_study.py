@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eval.table import MIN_SEEDS, REPS, _at, mean_difference, precision_of, verdict
+from eval.table import MIN_SEEDS, _at, aggregate_difference, mean_difference, precision_of, verdict
 
 LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
 CONTROL = ("sac-float32", "sac")  # The precision control: sac in float32 against sac as the study ran it.
@@ -39,20 +39,6 @@ def _scores(groups, step: int) -> dict[str, dict[str, np.ndarray]]:
         if arm in (*LEARNED, *FIXED) and len(values := _at(seeds, step)):
             out.setdefault(env, {})[arm] = values
     return out
-
-
-def aggregate_difference(
-    pairs: list[tuple[np.ndarray, np.ndarray]], norm: float, reps: int = REPS, seed: int = 0
-) -> tuple[float, float, float]:
-    """The mean over tasks of `(mean(a) - mean(b)) / norm`, with a 95% interval resampling seeds within each task."""
-    rng = np.random.default_rng(seed)
-    draws = np.zeros(reps)
-    for a, b in pairs:
-        draws += rng.choice(a, (reps, len(a))).mean(1) - rng.choice(b, (reps, len(b))).mean(1)
-    draws /= len(pairs) * norm
-    low, high = np.percentile(draws, [2.5, 97.5])
-    point = float(np.mean([a.mean() - b.mean() for a, b in pairs]) / norm)
-    return point, float(low), float(high)
 
 
 def _diff(d: tuple[float, float, float], digits: int = 1) -> str:

@@ -148,6 +148,26 @@ def mean_difference(a: np.ndarray, b: np.ndarray, reps: int = REPS, seed: int = 
     return float(a.mean() - b.mean()), float(low), float(high)
 
 
+def aggregate_difference(
+    pairs: list[tuple[np.ndarray, np.ndarray]], norm: float | list[float], reps: int = REPS, seed: int = 0
+) -> tuple[float, float, float]:
+    """The mean over tasks of `(mean(a) - mean(b)) / norm`, with a 95% interval resampling seeds within each task.
+
+    `norm` is one score for every task, or one per pair (each task's normalising score in a reference).
+    """
+    norms = [float(norm)] * len(pairs) if np.isscalar(norm) else [float(n) for n in norm]
+    if len(norms) != len(pairs):
+        raise ValueError(f"aggregate_difference: {len(pairs)} tasks but {len(norms)} normalising scores.")
+    rng = np.random.default_rng(seed)
+    draws = np.zeros(reps)
+    for (a, b), n in zip(pairs, norms):
+        draws += (rng.choice(a, (reps, len(a))).mean(1) - rng.choice(b, (reps, len(b))).mean(1)) / n
+    draws /= len(pairs)
+    low, high = np.percentile(draws, [2.5, 97.5])
+    point = float(np.mean([(a.mean() - b.mean()) / n for (a, b), n in zip(pairs, norms)]))
+    return point, float(low), float(high)
+
+
 MIN_SEEDS = 2  # Fewer seeds on either side give a zero-width interval: no verdict is drawn from them.
 
 

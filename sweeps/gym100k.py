@@ -21,7 +21,9 @@ second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On a
 AVX2 only, the same way, Walker2d-v5 `sac` and `sspg-fixed` took 7177 s and 7122 s, about 14-15 steps a
 second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Ant-v5 is the slowest: its
 `sac` and `sspg-fixed` cells there, resumed at steps 24900 and 26400, ran the rest in 6151 s and 6072 s,
-about 12 steps a second a cell, 2.3 h a cell. Two to four cells a session (two at a time).
+about 12 steps a second a cell, 2.3 h a cell. The `sspg` cells there: Hopper-v5 and HalfCheetah-v5 from 0 in
+6242 s and 6206 s (about 16 steps a second a cell); Walker2d-v5 and Ant-v5, resumed at steps 27000 and 22500,
+ran the rest in 5176 s and 6595 s (about 14 and 12 steps a second). Two to four cells a session (two at a time).
 """
 
 from ml_collections import config_dict

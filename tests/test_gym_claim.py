@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from benchmarks.gym_claim import (
+    aggregate_claim,
     behind_reasons,
     claim,
     default_against_paper,
@@ -62,6 +63,26 @@ def test_the_claim_holds_for_an_arm_behind_on_no_task_and_waits_for_every_task(t
     text = claim(_groups(tmp_path), 300_000, len(TASKS))
     assert text.startswith("For " + expected), text
     assert "sspg-fixed" not in text  # An arm with no runs says nothing.
+
+
+# Each task's normalising score, and the verdict over both tasks of sspg (+2000 on Hopper, -100 on Ant) against sac.
+AGGREGATES = [
+    ({"gym:Hopper-v5": 1000, "gym:Ant-v5": 10000}, "sspg is ahead of sac (+0.995 ["),  # (2 - 0.01) / 2.
+    ({"gym:Hopper-v5": 100000, "gym:Ant-v5": 10}, "sspg is behind sac (-4.990 ["),  # (0.02 - 10) / 2.
+]
+
+
+@pytest.mark.parametrize("normalise,expected", AGGREGATES)
+def test_the_claim_over_all_tasks_divides_each_tasks_difference_by_its_own_score(tmp_path, normalise, expected):
+    for seed, offset in enumerate((0, 10, -10)):
+        for env, sspg in (("gym:Hopper-v5", 3000), ("gym:Ant-v5", 900)):
+            _run(tmp_path, env, "sac", seed, 1000 + offset)
+            _run(tmp_path, env, "sspg", seed, sspg + offset)
+        _run(tmp_path, "gym:Hopper-v5", "sspg-fixed", seed, 5000 + offset)  # On one task of two: no verdict.
+    text = aggregate_claim(_groups(tmp_path), 300_000, normalise, len(TASKS))
+    assert text.startswith("Over all 2 tasks") and expected in text, text
+    assert "sspg-fixed" not in text
+    assert aggregate_claim(_groups(tmp_path), 300_000, normalise, 3) == ""  # A task with no runs yet: no verdict.
 
 
 def test_the_reading_of_several_budgets_gives_the_verdicts_of_the_largest_only(tmp_path):

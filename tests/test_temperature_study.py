@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from benchmarks.temperature_study import aggregate_difference, study
+from benchmarks.temperature_study import study
+from eval.table import aggregate_difference
 
 STEP = 100_000
 
@@ -102,6 +103,16 @@ def test_the_aggregate_difference_is_the_mean_over_tasks_of_each_tasks_differenc
     point, low, high = aggregate_difference([(a, b), (c, d)], norm=10.0)
     assert point == (15.0 - 10.0) / 2 / 10.0
     assert low <= point <= high
+
+
+def test_the_aggregate_difference_divides_each_task_by_its_own_normalising_score():
+    a, b = np.array([10.0, 20.0]), np.array([0.0, 0.0])
+    c, d = np.array([5.0, 5.0]), np.array([15.0, 15.0])
+    point, low, high = aggregate_difference([(a, b), (c, d)], norm=[15.0, 5.0])
+    assert point == pytest.approx((15.0 / 15.0 - 10.0 / 5.0) / 2)
+    assert low <= point <= high
+    with pytest.raises(ValueError, match="2 tasks but 1 normalising scores"):
+        aggregate_difference([(a, b), (c, d)], norm=[15.0])
 
 
 def _with(precision, *returns):
