@@ -21,7 +21,16 @@ import os
 import numpy as np
 
 from benchmarks.learner_stats import LearnerStats
-from eval.table import MIN_SEEDS, Published, aggregate_difference, mean_difference, results, verdict, verdicts_clause
+from eval.table import (
+    MIN_SEEDS,
+    Published,
+    against,
+    aggregate_difference,
+    mean_difference,
+    results,
+    verdict,
+    verdicts_clause,
+)
 
 SSPG_ARMS = ("sspg", "sspg-fixed")
 
@@ -44,22 +53,14 @@ def aggregate_claim(
     each task's divided by `normalise[env]`, with a 95% interval resampling seeds within each task
     (`eval.table.aggregate_difference`); an arm short of a task, or of `MIN_SEEDS` seeds on one, has none."""
     found = [t for t in results(groups, [step], baseline) if t.env in normalise]
-    words = {
-        "ahead": f"ahead of {baseline}",
-        "behind": f"behind {baseline}",
-        "cannot tell apart": f"indistinguishable from {baseline}",
-    }
     said = []
     for arm in arms:
-        pairs = [
-            (t.scores[arm], t.scores[baseline], normalise[t.env])
-            for t in found
-            if arm in t.differences  # Both sides have MIN_SEEDS seeds at `step`.
-        ]
-        if len(pairs) < tasks:
+        tasks_with = [t for t in found if arm in t.differences]  # Both sides have MIN_SEEDS seeds at `step`.
+        if len(tasks_with) < tasks:
             continue
-        point, low, high = aggregate_difference([(a, b) for a, b, _ in pairs], [n for *_, n in pairs])
-        said.append(f"{arm} is {words[verdict(low, high)]} ({point:+.3f} [{low:+.3f}, {high:+.3f}])")
+        pairs = [(t.scores[arm], t.scores[baseline]) for t in tasks_with]
+        point, low, high = aggregate_difference(pairs, [normalise[t.env] for t in tasks_with])
+        said.append(f"{arm} is {against(verdict(low, high), baseline)} ({point:+.3f} [{low:+.3f}, {high:+.3f}])")
     if not said:
         return ""
     return (

@@ -21,7 +21,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from eval.table import MIN_SEEDS, _at, aggregate_difference, mean_difference, precision_of, verdict
+from eval.table import (
+    MIN_SEEDS,
+    VERDICTS,
+    _at,
+    against,
+    aggregate_difference,
+    mean_difference,
+    precision_of,
+    verdict,
+)
 
 LEARNED, FIXED = ("sspg", "sac"), ("sspg-fixed", "sac-fixed")  # (SSPG arm, SAC arm) with each temperature.
 CONTROL = ("sac-float32", "sac")  # The precision control: sac in float32 against sac as the study ran it.
@@ -195,17 +204,14 @@ def _reading(verdicts, shares, scores, envs, norm: float, step: int) -> str:
         by = verdicts[question]
         if not by:
             continue
-        words = {
-            "ahead": f"ahead of {sac}",
-            "behind": f"behind {sac}",
-            "cannot tell apart": f"indistinguishable from {sac}",
-        }
-        parts = [f"{words[k]} on {', '.join(by[k])}" for k in words if k in by]
+        parts = [f"{against(k, sac)} on {', '.join(by[k])}" for k in VERDICTS if k in by]
         pairs = _pairs(scores, envs, sspg, sac)
         overall = ""
         if len(pairs) == len(envs):
             d = aggregate_difference(pairs, norm)
-            overall = f"; over all {len(envs)} tasks, {words[verdict(d[1], d[2])]} ({d[0]:+.3f}, returns / {norm:g})"
+            overall = (
+                f"; over all {len(envs)} tasks, {against(verdict(d[1], d[2]), sac)} ({d[0]:+.3f}, returns / {norm:g})"
+            )
         sentences.append(f"With {question.split(':')[0][4:]}, {sspg} is {'; '.join(parts)}{overall}.")
     if shares:
         sentences.append(

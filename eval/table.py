@@ -176,6 +176,14 @@ def verdict(low: float, high: float) -> str:
     return "ahead" if low > 0 else "behind" if high < 0 else "cannot tell apart"
 
 
+VERDICTS = ("ahead", "behind", "cannot tell apart")  # `verdict`'s words, in the order readings list them.
+
+
+def against(v: str, other: str) -> str:
+    """A verdict with the other arm named: `ahead of sac`, `behind sac` or `indistinguishable from sac`."""
+    return {"ahead": f"ahead of {other}", "behind": f"behind {other}"}.get(v, f"indistinguishable from {other}")
+
+
 def _at(seeds: list[dict], step: int) -> np.ndarray:
     """The returns at `step` of the seeds whose evaluations reach it."""
     values = []
