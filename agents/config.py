@@ -77,6 +77,9 @@ def finite(value: float) -> bool:
     return isinstance(value, (int, float)) and math.isfinite(value)
 
 
+INITS = ("xavier", "torch")  # The networks' initialisations (OffPolicyConfig.init, networks.EnsembleMLP).
+
+
 def check_choice(field: str, value: str, choices: tuple[str, ...]) -> None:
     check(value in choices, field, f"one of {', '.join(repr(c) for c in choices)}", value)
 
@@ -130,6 +133,9 @@ class OffPolicyConfig(AgentConfig):
       replay_size: replay capacity in observation slots.
       min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
       updates_per_step: learner steps per environment step (fractions accumulate).
+      init: the networks' initialisation: "xavier" (Xavier-uniform weights and zero biases, the
+        authors' code) or "torch" (`nn.Linear`'s default, U(+-1/sqrt(fan_in)) weights and biases,
+        as SB3 and CleanRL).
     """
 
     hidden: tuple[int, ...] = (256, 256)
@@ -143,6 +149,9 @@ class OffPolicyConfig(AgentConfig):
     replay_size: int = 1_000_000
     min_replay: int = 256
     updates_per_step: float = 1.0
+    init: str = "xavier"
+
+    INITS: ClassVar[tuple[str, ...]] = INITS
 
     def validate(self) -> None:
         super().validate()
@@ -169,6 +178,7 @@ class OffPolicyConfig(AgentConfig):
             "a finite number > 0 (e.g. 1, or 0.5 for every other step)",
             ups,
         )
+        check_choice("init", self.init, self.INITS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,15 +188,19 @@ class MaxEntropyConfig(OffPolicyConfig):
     Attributes:
       alpha: the temperature (the initial one when tuned).
       alpha_lr: Adam learning rate of log alpha.
-      tune_alpha: learn alpha toward `target_entropy` (None: -|A|).
+      tune_alpha: learn alpha toward `target_entropy`.
+      target_entropy: the entropy alpha is tuned toward; None: `-target_entropy_scale * |A|`.
+      target_entropy_scale: the target relative to the action size when `target_entropy` is None:
+        1 gives -|A| (Haarnoja et al.), 0.5 gives -|A|/2 (jaxrl); one sweep arm across tasks of any |A|.
       log_std_bound: "clamp", log-std cut to [-20, 2] (the authors' code; its gradient is zero
-        outside), or "tanh", squashed smoothly into that range (SpinningUp, pytorch_sac).
+        outside), or "tanh", squashed smoothly into [-5, 2] (pytorch_sac's bounds; SpinningUp's form).
     """
 
     alpha: float = 0.2
     alpha_lr: float = 3e-4
     tune_alpha: bool = False
     target_entropy: float | None = None
+    target_entropy_scale: float = 1.0
     log_std_bound: str = "clamp"
 
     LOG_STD_BOUNDS: ClassVar[tuple[str, ...]] = ("clamp", "tanh")
@@ -198,6 +212,13 @@ class MaxEntropyConfig(OffPolicyConfig):
         check(self.alpha > 0 or not self.tune_alpha, "alpha", "> 0 when tune_alpha (it is learned in log space)", 0)
         te = self.target_entropy
         check(te is None or finite(te), "target_entropy", "a finite number or None (-|A|)", te)
+        scale = self.target_entropy_scale
+        check(finite(scale), "target_entropy_scale", "a finite number (0.5 for -|A|/2)", scale)
+        if te is not None and scale != 1.0:
+            raise AgentConfigError(
+                f"agent.target_entropy ({te}) and agent.target_entropy_scale ({scale}) both set the target: "
+                "keep one (target_entropy_scale sets it relative to |A|)."
+            )
         check_choice("log_std_bound", self.log_std_bound, self.LOG_STD_BOUNDS)
 
 

@@ -103,7 +103,9 @@ class OffPolicyLearner(Learner, abc.ABC):
 
         Its `state_dict` tensors carry the seed axis first (`networks.seed_slice` takes one seed's).
         """
-        return TanhGaussianPolicy(obs_dim, action_dim, config.hidden, config.log_std_bound, num_seeds, generators)
+        return TanhGaussianPolicy(
+            obs_dim, action_dim, config.hidden, config.log_std_bound, num_seeds, generators, config.init
+        )
 
     @classmethod
     def make_critic(
@@ -115,7 +117,9 @@ class OffPolicyLearner(Learner, abc.ABC):
         `target_critic`, saved and checked by the guard, all J members alike; the losses reduce
         over J (a minimum in SSPG's, SAC's and TD3's, a subclass's own in its `update`).
         """
-        return EnsembleCritic(obs_dim, action_dim, config.hidden, config.num_critics, num_seeds, generators)
+        return EnsembleCritic(
+            obs_dim, action_dim, config.hidden, config.num_critics, num_seeds, generators, config.init
+        )
 
     @staticmethod
     def policy_state(state: dict[str, Any]) -> dict[str, Any]:
@@ -237,7 +241,7 @@ class MaxEntropyLearner(OffPolicyLearner):
         super().__init__(obs_dim, action_dim, replay, config, *args, **kw)
         self.tune_alpha = config.tune_alpha
         te = config.target_entropy
-        self.target_entropy = float(-action_dim if te is None else te)
+        self.target_entropy = float(-config.target_entropy_scale * action_dim if te is None else te)
         alpha = torch.full((self.num_seeds,), float(config.alpha), device=self.device)
         self.log_alpha = alpha.log().requires_grad_(config.tune_alpha)  # [K]: each seed's own.
         # A fixed alpha of 0 has log alpha = -inf by design; only a learned one can diverge.

@@ -16,6 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from agents.config import INITS
 from agents.noise import SeedNoise, draw_normal
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # The clamp of the authors' code (and pytorch-soft-actor-critic).
@@ -40,22 +41,37 @@ def init_generators(seeds: Sequence[int]) -> list[torch.Generator]:
 class EnsembleMLP(nn.Module):
     """`E` independent ReLU MLPs of the same sizes; input `[E, M, in]`, output `[E, M, out]`.
 
-    Weights are `[E, in, out]` (Xavier-uniform per member, as `nn.Linear` would be; zero
-    biases, as the authors' code), so a layer is one `baddbmm` for all members.
+    Weights are `[E, in, out]`, so a layer is one `baddbmm` for all members. `init` is
+    "xavier" (Xavier-uniform weights, U(+-sqrt(6 / (in + out))), and zero biases: the authors'
+    code; not what `nn.Linear` does) or "torch" (`nn.Linear`'s own default, as SB3 and CleanRL:
+    weights and biases U(+-1 / sqrt(in))).
     """
 
-    def __init__(self, num_members: int, sizes: Sequence[int], generators: Sequence[torch.Generator] | None = None):
+    def __init__(
+        self,
+        num_members: int,
+        sizes: Sequence[int],
+        generators: Sequence[torch.Generator] | None = None,
+        init: str = "xavier",
+    ):
         super().__init__()
+        if init not in INITS:
+            raise ValueError(f"init must be one of {', '.join(INITS)}, got {init!r}.")
         per_seed = 1 if generators is None else num_members // len(generators)
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
             weight = torch.empty(num_members, fan_in, fan_out)
-            for e, w in enumerate(weight):
+            bias = torch.zeros(num_members, 1, fan_out)
+            for e, (w, b) in enumerate(zip(weight, bias)):
                 g = None if generators is None else generators[e // per_seed]
-                nn.init.xavier_uniform_(w.T, generator=g)
+                if init == "xavier":
+                    nn.init.xavier_uniform_(w.T, generator=g)
+                else:  # nn.Linear.reset_parameters: kaiming_uniform_(a=sqrt(5)) is U(+-1/sqrt(fan_in)).
+                    nn.init.kaiming_uniform_(w.T, a=math.sqrt(5), generator=g)
+                    nn.init.uniform_(b, -1 / math.sqrt(fan_in), 1 / math.sqrt(fan_in), generator=g)
             self.weights.append(nn.Parameter(weight))
-            self.biases.append(nn.Parameter(torch.zeros(num_members, 1, fan_out)))
+            self.biases.append(nn.Parameter(bias))
         self.num_members = num_members
         # (weight, bias) per layer, read once: indexing a ParameterList costs more than the ops.
         self._layers = tuple(zip(self.weights, self.biases))
@@ -146,6 +162,7 @@ class TanhGaussianPolicy(nn.Module):
         log_std_bound: str = "clamp",
         num_seeds: int = 1,
         generators: Sequence[torch.Generator] | None = None,
+        init: str = "xavier",
     ):
         super().__init__()
         if log_std_bound not in ("clamp", "tanh"):
@@ -153,7 +170,7 @@ class TanhGaussianPolicy(nn.Module):
         self.action_dim = action_dim
         self.num_seeds = num_seeds
         self.log_std_bound = log_std_bound
-        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, 2 * action_dim], generators)
+        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, 2 * action_dim], generators, init)
         self.noise: list[torch.Generator] | None = None
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -220,9 +237,10 @@ class DeterministicPolicy(nn.Module):
         exploration_noise: float = 0.1,
         num_seeds: int = 1,
         generators: Sequence[torch.Generator] | None = None,
+        init: str = "xavier",
     ):
         super().__init__()
-        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, action_dim], generators)
+        self.net = EnsembleMLP(num_seeds, [obs_dim, *hidden, action_dim], generators, init)
         self.num_seeds = num_seeds
         self.exploration_noise = exploration_noise
         self.noise: list[torch.Generator] | None = None
@@ -257,11 +275,12 @@ class EnsembleCritic(nn.Module):
         num_critics: int = 2,
         num_seeds: int = 1,
         generators: Sequence[torch.Generator] | None = None,
+        init: str = "xavier",
     ):
         super().__init__()
         self.num_critics = num_critics
         self.num_seeds = num_seeds
-        self.net = EnsembleMLP(num_seeds * num_critics, [obs_dim + action_dim, *hidden, 1], generators)
+        self.net = EnsembleMLP(num_seeds * num_critics, [obs_dim + action_dim, *hidden, 1], generators, init)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q-values `[K, J, *batch]` for `obs [K, *batch, D]`, `action [K, *batch, A]`."""

@@ -29,7 +29,9 @@ class TD3Learner(OffPolicyLearner):
 
     @classmethod
     def make_policy(cls, obs_dim, action_dim, config: TD3Config, num_seeds=1, generators=None):
-        return DeterministicPolicy(obs_dim, action_dim, config.hidden, config.exploration_noise, num_seeds, generators)
+        return DeterministicPolicy(
+            obs_dim, action_dim, config.hidden, config.exploration_noise, num_seeds, generators, config.init
+        )
 
     def schedule(self) -> None:
         self.actor_turn = self.num_updates % self.config.policy_delay == 0

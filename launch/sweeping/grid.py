@@ -13,6 +13,8 @@ file, so `--sweep.seeds=...` overrides a field):
                after the sweep's: {"sac-fixed": {"config": "sac", "overrides": {"agent": {"tune_alpha": False}}}}
     seeds_per_cell  (optional, default 1) seeds trained together as one group, one process
                (`num_seeds`, seeds as a batch axis): 5 makes seeds (0, ..., 4) one cell
+    exclude    (optional) (env, arm) pairs the grid leaves out, for a study whose arms are not
+               a full product: (("gym:Hopper-v4", "sac-half-entropy"),)
 
 A cell is one (env, arm, seed group): a training run in `<dir>/<env>/<arm>/seed<k>/`
 with the usual layout, or for a group of seeds `<dir>/<env>/<arm>/seeds<a>-<b>/`
@@ -41,7 +43,7 @@ from configs import base
 from launch.training.resolve import CONFIG_JSON, SEED_DIR, ConfigError, first_difference, flatten, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # launch/sweeping/ -> the project.
-FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell", "arms")
+FIELDS = ("base", "envs", "agents", "seeds", "overrides", "seeds_per_cell", "arms", "exclude")
 REQUIRED = ("base", "envs", "seeds")
 ARM_FIELDS = ("config", "overrides")
 CELL_FILE = "cell.json"  # Written by a cell that ran to its num_steps.
@@ -158,10 +160,13 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
     seeds = list(values["seeds"])
     groups = [tuple(seeds[i : i + per]) for i in range(0, len(seeds), per)]
     _check_envs(values["envs"])
+    excluded = _excluded(values.get("exclude"), values["envs"], [*values["agents"], *arms])
     cells = []
     with tempfile.TemporaryDirectory() as scratch:
         for env in values["envs"]:
             for agent in values["agents"]:
+                if (env, agent) in excluded:
+                    continue
                 for group in groups:
                     which = f"seed{group[0]}" if len(group) == 1 else f"seeds{group[0]}-{group[-1]}"
                     workdir = os.path.join(directory, env.replace(":", "_"), str(agent), which)
@@ -171,6 +176,23 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
                     config["precision"] = saved_precision(workdir) or config["precision"]
                     cells.append(Cell(env, str(agent), group, workdir, config))
     return cells
+
+
+def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
+    """The sweep's `exclude` as (env, arm) pairs, each naming one of the sweep's envs and arms (`agents`
+    and the named arms, so that `--sweep.agents` can narrow a grid without editing its `exclude`)."""
+    pairs = set()
+    for pair in raw or ():
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise SweepError(
+                f"sweep.exclude holds {pair!r}: each entry is an (env, arm) pair, e.g. ('gym:Hopper-v4', 'sac')."
+            )
+        env, agent = pair
+        if env not in envs or agent not in agents:
+            what = f"env {env!r} is not in sweep.envs" if env not in envs else f"{agent!r} is not one of its arms"
+            raise SweepError(f"sweep.exclude pair {tuple(pair)!r}: {what}; name a cell of the grid.")
+        pairs.add((env, agent))
+    return pairs
 
 
 @dataclasses.dataclass(frozen=True)

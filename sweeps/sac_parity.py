@@ -1,0 +1,48 @@
+"""Is our SAC a good SAC? Each difference from the field's SAC alone, on Hopper-v5, at gym100k's protocol.
+
+    python launch/sweep.py --sweep=sweeps/sac_parity.py --dir=benchmarks/results/sac_parity
+
+Every cell is `sweeps/gym100k.py`'s protocol unchanged (100k steps, 5 seeds a cell trained as one
+group, float32, 10k uniform random steps first, 10 deterministic evaluation episodes every 10k on a
+separately seeded environment), so `sac` on Hopper-v5 is gym100k's committed cell and each arm here
+is one change from it:
+
+- `sac-no-warmup-updates`: no update before 10k steps (`agent.min_replay=10000`), as SB3's
+  `learning_starts`, jaxrl and (at 5k) CleanRL; ours update from step 256 during the random phase.
+- `sac-half-entropy`: target entropy -|A|/2 (`agent.target_entropy_scale=0.5`), as jaxrl.
+- `sac-torch-init`: PyTorch's default `nn.Linear` initialisation (`agent.init='torch'`), as SB3 and
+  CleanRL; ours is Xavier-uniform with zero biases.
+- `sac` on Hopper-v4, to set beside SimbaV2's v4 figure without the version in between.
+
+The peer, Stable-Baselines3's SAC on the same protocol (`sb3-sac`, Hopper-v5 and Walker2d-v5), is
+written into the same folder by `benchmarks/sb3_sac_cells.py`. No default changes on this study's
+evidence alone: the claim tables rest on the shipped protocol.
+"""
+
+from ml_collections import config_dict
+
+ARMS = {
+    "sac-no-warmup-updates": {"config": "sac", "overrides": {"agent": {"min_replay": 10_000}}},
+    "sac-half-entropy": {"config": "sac", "overrides": {"agent": {"target_entropy_scale": 0.5}}},
+    "sac-torch-init": {"config": "sac", "overrides": {"agent": {"init": "torch"}}},
+}
+
+
+def get_config():
+    sweep = config_dict.ConfigDict()
+    sweep.base = "configs/walker2d.py"  # As gym100k: every Gym config is base.make with its env.
+    sweep.envs = ("gym:Hopper-v5", "gym:Hopper-v4")
+    sweep.agents = (*ARMS, "sac")
+    sweep.arms = ARMS
+    # sac on Hopper-v5 is gym100k's cell; on v4 only sac runs.
+    sweep.exclude = (("gym:Hopper-v5", "sac"), *(("gym:Hopper-v4", arm) for arm in ARMS))
+    sweep.seeds = (0, 1, 2, 3, 4)
+    sweep.seeds_per_cell = 5
+    sweep.overrides = {  # gym100k's, unchanged.
+        "num_steps": 100_000,
+        "eval_every": 10_000,
+        "eval_episodes": 10,
+        "checkpoint_every": 10_000,
+        "precision": "float32",
+    }
+    return sweep
