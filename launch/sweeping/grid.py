@@ -160,7 +160,8 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
     seeds = list(values["seeds"])
     groups = [tuple(seeds[i : i + per]) for i in range(0, len(seeds), per)]
     _check_envs(values["envs"])
-    excluded = _excluded(values.get("exclude"), values["envs"], [*values["agents"], *arms])
+    known = [*values["agents"], *arms, *registry.AGENTS, *base.presets()]
+    excluded = _excluded(values.get("exclude"), values["envs"], known)
     cells = []
     with tempfile.TemporaryDirectory() as scratch:
         for env in values["envs"]:
@@ -179,8 +180,8 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
 
 
 def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
-    """The sweep's `exclude` as (env, arm) pairs, each naming one of the sweep's envs and arms (`agents`
-    and the named arms, so that `--sweep.agents` can narrow a grid without editing its `exclude`)."""
+    """The sweep's `exclude` as (env, arm) pairs, each naming one of the sweep's envs and a known arm (named,
+    an agent or a preset, so that `--sweep.agents` can narrow a grid without editing its `exclude`)."""
     pairs = set()
     for pair in raw or ():
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
@@ -189,7 +190,7 @@ def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
             )
         env, agent = pair
         if env not in envs or agent not in agents:
-            what = f"env {env!r} is not in sweep.envs" if env not in envs else f"{agent!r} is not one of its arms"
+            what = f"env {env!r} is not in sweep.envs" if env not in envs else f"{agent!r} is no arm, agent or preset"
             raise SweepError(f"sweep.exclude pair {tuple(pair)!r}: {what}; name a cell of the grid.")
         pairs.add((env, agent))
     return pairs
