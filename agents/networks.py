@@ -67,8 +67,8 @@ class EnsembleMLP(nn.Module):
                 g = None if generators is None else generators[e // per_seed]
                 if init == "xavier":
                     nn.init.xavier_uniform_(w.T, generator=g)
-                else:  # nn.Linear.reset_parameters: kaiming_uniform_(a=sqrt(5)) is U(+-1/sqrt(fan_in)).
-                    nn.init.kaiming_uniform_(w.T, a=math.sqrt(5), generator=g)
+                else:  # nn.Linear.reset_parameters, its draws in its [out, in] order: U(+-1/sqrt(fan_in)).
+                    w.copy_(nn.init.kaiming_uniform_(torch.empty(fan_out, fan_in), a=math.sqrt(5), generator=g).T)
                     nn.init.uniform_(b, -1 / math.sqrt(fan_in), 1 / math.sqrt(fan_in), generator=g)
             self.weights.append(nn.Parameter(weight))
             self.biases.append(nn.Parameter(bias))

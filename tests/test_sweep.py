@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import torch
 
-from launch.sweeping.cell import machine
+from launch.sweeping.machine import cpu
 from launch.training import checkpoints
 from launch.training.train import train
 from tests.fakes import smoke_config, sweep_in_process
@@ -81,7 +81,8 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
                 cell = _cell(directory, env, agent, seed)
                 with open(os.path.join(cell, "cell.json")) as f:
                     record = json.load(f)
-                assert record["steps"] == 300 and record["cpu"] == machine()  # Its seconds name their CPU.
+                assert record["steps"] == 300 and record["cpu"] == cpu()  # Its seconds name their machine.
+                assert record["torch"] == torch.__version__ and record["threads"] >= 1
                 with open(os.path.join(cell, "config.json")) as f:
                     config = json.load(f)
                 assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)

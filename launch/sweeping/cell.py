@@ -12,6 +12,7 @@ import time
 from typing import Any
 
 from launch.sweeping.grid import CELL_FILE
+from launch.sweeping.machine import machine
 
 
 def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
@@ -26,6 +27,8 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
       whatever training raises but a user error (returned as `{"error": ...}`): Ray retries the
       cell, then the sweep reports it.
     """
+    import torch
+
     from launch.training.train import USER_ERRORS, train
 
     workdir = config["workdir"]
@@ -49,26 +52,11 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         # The cell's cost across its resumes: the run's clock, which each checkpoint carries (work lost after
         # a cell's last checkpoint, and each process's start-up, are not in it).
         "run_seconds": summary["wall_time"],
-        "cpu": machine(),  # Seconds compare only across like CPUs.
+        # Seconds compare only across like machines: the CPU, torch and the threads it trained with.
+        **machine(config.get("threads") or torch.get_num_threads(), torch.__version__),
     }
     if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:
         with open(os.path.join(workdir, CELL_FILE + ".tmp"), "w") as f:
             json.dump(record, f, indent=2, sort_keys=True)
         os.replace(os.path.join(workdir, CELL_FILE + ".tmp"), os.path.join(workdir, CELL_FILE))
     return record
-
-
-def machine() -> str:
-    """This machine's CPU as `/proc/cpuinfo` names it, its core count, and which of AMX, AVX-512 and AVX2 it has."""
-    name, flags = "unknown CPU", set()
-    with contextlib.suppress(OSError):
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                if key.strip() == "model name" and name == "unknown CPU":
-                    name = value.strip()
-                elif key.strip() == "flags":
-                    flags = set(value.split())
-                    break
-    units = [unit for unit, flag in (("AMX", "amx_bf16"), ("AVX-512", "avx512f"), ("AVX2", "avx2")) if flag in flags]
-    return f"{name}, {os.cpu_count()} cores" + (f", {'/'.join(units)}" if units else "")
