@@ -52,6 +52,9 @@ def get_config():
         "sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA},
         "sac-fixed": {"config": "sac", "overrides": FIXED_ALPHA},
         "sac-float32": {"config": "sac", "overrides": {"precision": "float32"}},  # The precision control.
+        # The clean control: float32 and eager, so against `sac` (bfloat16, eager) only the precision differs,
+        # and against `sac-float32` (compiled) only the compiled update.
+        "sac-float32-eager": {"config": "sac", "overrides": {"precision": "float32", "compile": False}},
     }
     sweep.seeds = (0, 1, 2, 3, 4)
     # The 5 seeds of a cell train as one process: a group reproduces its single runs (tests/test_seed_axis.py).
