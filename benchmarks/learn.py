@@ -12,7 +12,7 @@ its checkpoint and skips a finished one (its eval.csv reaches `--steps`; the
 committed logs hold no checkpoints). `--group` trains the seeds as one process
 (`num_seeds`, seeds as a batch axis) in `<out>/<env>/<label>-seeds<a>-<b>/seed<k>/`;
 `--precision bfloat16` runs the update's matmuls in bfloat16. `eval/plot.py` draws
-the curves; `benchmarks/learn_table.py <out>` checks them against the bars.
+the curves; `python -m eval.results.studies.learning <out>` checks them against the bars.
 """
 
 from __future__ import annotations

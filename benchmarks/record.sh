@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs a benchmark command and keeps what it printed, headed by the command and the machine:
 #   bash benchmarks/record.sh env_overhead python benchmarks/env_overhead.py
-# writes benchmarks/results/env_overhead.txt; benchmarks/make_results.py puts it in RESULTS.md.
+# writes benchmarks/results/env_overhead.txt; eval/make_results.py puts it on the speed page.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name=$1

@@ -41,5 +41,5 @@ has() { [[ " ${groups[*]} " == *" $1 "* ]]; }
   fi
 ) &
 wait
-python benchmarks/learn_table.py "$out" | tee "$out/table.md"
-python benchmarks/learn_table.py "$variant" | tee "$variant/table.md"
+python -m eval.results.studies.learning "$out" | tee "$out/table.md"
+python -m eval.results.studies.learning "$variant" | tee "$variant/table.md"

@@ -19,4 +19,4 @@ for agent in sspg sac; do
   ) &
 done
 wait
-python benchmarks/learn_table.py "$out" | tee "$out/table.md"
+python -m eval.results.studies.learning "$out" | tee "$out/table.md"

@@ -17,9 +17,11 @@ ran in bfloat16 on a Xeon with AMX; every later cell, and every cell still to ru
 float32, the one precision every CPU and GPU has, so the table can grow on whatever machine a
 session gets. A cell keeps the precision it began in (`launch.sweeping.grid.saved_precision`):
 the finished bfloat16 cells are reused as they ran, and tables say which precision each row ran
-in. `sac-float32` is the precision control: `sac` again in float32 on cartpole-swingup, whose
-difference from the bfloat16 `sac` cell measures what the precision alone does to a result
-(`--sweep.envs="('dmc:cartpole-swingup',)" --sweep.agents="('sac-float32',)"`).
+in. The precision controls, on cartpole-swingup only (`exclude`): `sac-float32` is `sac` again in
+float32 with the compiled update, so against the bfloat16 `sac` cell (eager: it ran before the
+compiled update was the default) it differs in precision *and* compilation; `sac-float32-eager`
+(float32, `compile=False`) differs from `sac` in precision alone and from `sac-float32` in
+compilation alone.
 
 Cost, measured: the first four float32 cells (`sac-fixed` on ball_in_cup-catch, cartpole-swingup
 and reacher-easy, and `sac-float32`; compiled update, one thread each, two at a time) took 7116 s,
@@ -34,6 +36,7 @@ counts neither the steps lost past that checkpoint nor the processes' start-up).
 from ml_collections import config_dict
 
 FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' temperature (main.py --alpha).
+CONTROLS = ("sac-float32", "sac-float32-eager")  # The precision controls, on cartpole-swingup.
 
 
 def get_config():
@@ -47,7 +50,7 @@ def get_config():
         "dmc:walker-walk",
         "dmc:ball_in_cup-catch",
     )
-    sweep.agents = ("sspg", "sspg-fixed", "sac", "sac-fixed")
+    sweep.agents = ("sspg", "sspg-fixed", "sac", "sac-fixed", *CONTROLS)
     sweep.arms = {
         "sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA},
         "sac-fixed": {"config": "sac", "overrides": FIXED_ALPHA},
@@ -56,6 +59,7 @@ def get_config():
         # and against `sac-float32` (compiled) only the compiled update.
         "sac-float32-eager": {"config": "sac", "overrides": {"precision": "float32", "compile": False}},
     }
+    sweep.exclude = tuple((env, arm) for env in sweep.envs if env != "dmc:cartpole-swingup" for arm in CONTROLS)
     sweep.seeds = (0, 1, 2, 3, 4)
     # The 5 seeds of a cell train as one process: a group reproduces its single runs (tests/test_seed_axis.py).
     sweep.seeds_per_cell = 5

@@ -1,12 +1,12 @@
-"""RESULTS.md's generated pieces, from small hand-written logs: the DMC-100k learner table and a sweep's status line."""
+"""The pages' generated pieces, from small hand-written logs: the learner table, a study's status line and machines."""
 
 import json
 import math
 import os
 import pathlib
 
-from benchmarks.learner_stats import learner_stats
-from benchmarks.make_results import _learners
+from eval.results.learners import learner_stats, learners_table
+from eval.results.page import cells_status, machines_table
 
 TRAIN = "step,episode,episode_return,alpha,entropy,q,log_std_at_max,mu_abs_max\n"
 
@@ -33,7 +33,7 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
     _run(tmp_path, "sac", 1, [(50000, 50, 1, 0.05, 0.0, 30.0, 0, 0.5)], tuned=True)
     # The authors' preset reports the pre-tanh Gaussian's entropy: 3.4 is above A log 2 and means nothing against it.
     _run(tmp_path, "sspg", 0, [(100000, 100, 1, 0.2, 3.4, 5.0, 1.0, 800)], "official", "gaussian")
-    text = _learners(learner_stats([str(tmp_path)], 100_000), 100_000)
+    text = learners_table(learner_stats([str(tmp_path)], 100_000), 100_000)
     # A fixed alpha has no target; SAC's tuned one targets -|A| = -1, and its entropy -1.00 sits on it.
     sspg = f"| dmc:cartpole-swingup | sspg | 2 | 0.2 | 0.68 | - | - | {uniform:.2f} | {uniform - 0.68:.2f} | 0.25 | 3 |"
     assert sspg + " 28.0 |" in text
@@ -47,7 +47,6 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
 
 
 def test_the_status_line_counts_finished_cells_by_the_precision_they_ran_in(tmp_path):
-    from benchmarks.make_results import cells_status
     from launch.sweeping import grid
 
     sweep = grid.load_python_file("sweeps/smoke.py", "sweep file").get_config()  # 2 tasks x 2 agents x 2 seeds.
@@ -64,6 +63,26 @@ def test_the_status_line_counts_finished_cells_by_the_precision_they_ran_in(tmp_
         == "Cells finished: 3 of 8 (a cell is one task x arm x 1 seed; 2 in float32, 1 in bfloat16).\n"
     )
     assert cells_status(cells[4:]) == "Cells finished: 0 of 4 (a cell is one task x arm x 1 seed).\n"
+
+
+def test_the_machines_table_names_each_machine_and_says_not_recorded_for_old_cells(tmp_path):
+    records = [
+        {"steps": 1, "cpu": "AMD EPYC, 2 cores, AVX2"},  # Before torch and threads were recorded.
+        {"steps": 1, "cpu": "AMD EPYC, 2 cores, AVX2"},
+        {"steps": 1, "cpu": "Xeon, 2 cores, AMX", "torch": "2.13.0+cpu", "threads": 1},
+        {"steps": 1},  # Before the CPU was.
+    ]
+    dirs = []
+    for i, record in enumerate(records):
+        os.makedirs(tmp_path / f"c{i}")
+        (tmp_path / f"c{i}" / "cell.json").write_text(json.dumps(record))
+        dirs.append(str(tmp_path / f"c{i}"))
+    assert machines_table(dirs).splitlines()[2:] == [
+        "| AMD EPYC, 2 cores, AVX2 | not recorded | not recorded | 2 |",
+        "| Xeon, 2 cores, AMX | 2.13.0+cpu | 1 | 1 |",
+        "| not recorded | not recorded | not recorded | 1 |",
+    ]
+    assert machines_table(dirs[:2]) == ""  # All alike: nothing to tell apart.
 
 
 def _sweep_files_and_their_folders():

@@ -7,6 +7,9 @@ import pytest
 
 from eval import table
 from eval.plot import find_runs, load_groups
+from eval.results import figures, stats, tables
+from eval.results.reference import load_reference
+from eval.results.verdicts import verdict
 from tests.fakes import fake_run
 
 SSPG = {"dmc:a-run": [900, 910, 920, 930, 940], "dmc:b-run": [400, 500, 600, 700, 800]}
@@ -50,62 +53,55 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     # Mean, and IQM (5 seeds: 25% trimmed from each end is 1.25 seeds, the fractional weight of rliable's scipy).
     row = _row(text, "### dmc:a-run at 2000 steps", "sspg")
     assert row.startswith("| sspg | 5 | 920.0 [")
-    assert "+800.0 [" in row and row.endswith(": ahead |")
-    assert _row(text, "### dmc:b-run at 2000 steps", "sspg").endswith(": cannot tell apart |")
+    assert "+800.0 [" in row and row.endswith(": ahead (margin 12.0) |")  # 10% of sac's 120.
+    # -50 [-230, +130] against a margin of 65 (10% of sac's 650): the interval allows both.
+    assert _row(text, "### dmc:b-run at 2000 steps", "sspg").endswith(": undecided (margin 65.0) |")
     assert "| State SAC, published (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
     # The aggregate divides by the reference's 1000: sspg (0.92 + 0.60) / 2, and the CSV's SAC (0.3 + 0.7) / 2.
-    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("At 2000 steps")]
+    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("| task | comparison")]
     assert aggregate.startswith("### Aggregate over 2 tasks (returns divided by 1000, the reference's normalising")
     assert "| sspg | 2 x 5 | 0.760 [" in aggregate
     assert "| SAC, published (a CSV) | 2 x - | 0.500 | - |" in aggregate
     assert "State SAC" not in aggregate  # It covers one task of two.
-    reading = text.strip().splitlines()[-1]
-    assert reading == (  # Two sentences: the agents against the baseline, then the baseline against the papers.
-        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
-        "and indistinguishable from it on b-run (-50). "
-        # At 1000 steps, a-run's sspg seeds are 450-470 and sac's 50-70: the same verdict.
-        "Each ahead or behind verdict is also the verdict at the 1 evaluation before its budget. "
-        # Where our baseline stands against each published set: sac's a-run seeds are 100-140, b-run 450-850.
-        "Our sac, by the 95% interval of its mean over seeds, is below State SAC (a paper) on a-run (120 against "
-        "500); below SAC (a CSV) on a-run (120 against 300); it includes the other 1 of 3 figures."
-    )
+    # One verdict a row, each checked at the evaluation before (at 1000 steps the same verdict: steady).
+    assert "| a-run | sspg - sac | 5, 5 | +800 [+782, +818] | 12 | **ahead** | steady | - |" in text
+    undecided = next(line for line in text.splitlines() if line.startswith("| b-run | sspg - sac |"))
+    assert "| 65 | **undecided** | steady | about " in undecided
+    # Where our baseline stands against each published figure: sac's a-run seeds are 100-140, b-run 450-850.
+    assert "| a-run | 2k | 120 (5 seeds) | 500 | State SAC, published: a paper (a mean) | ours below it |" in text
+    assert "| b-run | 2k | 650 (5 seeds) | 700 | SAC, published: a CSV (a mean) | within our mean's interval |" in text
 
 
-def test_reading_names_every_agent_in_one_sentence_and_an_agent_on_some_tasks_only(tmp_path):
+def test_reading_has_a_row_for_every_agent_and_an_agent_on_some_tasks_only(tmp_path):
     runs = _sweep(tmp_path / "runs")
     for seed, value in enumerate([10, 12, 14, 16, 18]):  # A preset of sspg on one task: far behind sac there.
         fake_run(runs, "dmc:b-run", "sspg", seed, [value, value], variant="official")
-    text = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac")
-    assert text == (
-        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run (+800) "
-        "and indistinguishable from it on b-run (-50); sspg:official is behind on b-run (-636). "
-        "Each ahead or behind verdict is also the verdict at the 1 evaluation before its budget."
-    )
+    text = table.reading(load_groups(find_runs([str(runs)])), 2000, "sac")
+    rows = [line.split(" | ")[:2] for line in text.splitlines()[2:]]
+    assert rows == [["| a-run", "sspg - sac"], ["| b-run", "sspg - sac"], ["| b-run", "sspg:official - sac"]]
+    assert "| -636 [" in text and "**behind** | steady" in text
 
 
 def test_a_verdict_the_evaluations_before_the_budget_do_not_share_is_named_with_theirs(tmp_path):
-    """One seed's jump at the last evaluation makes sspg "ahead" there alone: the reading says so, with the
-    verdicts and differences of the two evaluations before it; a lead held at all three is not named."""
+    """One seed's jump at the last evaluation makes sspg "ahead" there alone: its row says so, with the
+    verdicts and differences of the two evaluations before it; a lead held at all three is steady."""
     runs = tmp_path / "runs"
     for seed in range(5):
         fake_run(runs, "dmc:a-run", "sac", seed, [100 + seed, 100 + seed, 100 + seed, 100 + seed])
         fake_run(runs, "dmc:a-run", "sspg", seed, [100 + seed, 100 - seed, 100 + seed, 900 + seed])
         fake_run(runs, "dmc:b-run", "sac", seed, [10 + seed] * 4)
         fake_run(runs, "dmc:b-run", "sspg", seed, [500 + seed] * 4)
-    text = table.reading(load_groups(find_runs([str(runs)])), [4000], "sac")
-    assert text.endswith(
-        "Checked against the 2 evaluations before its budget, a verdict that differs there is one evaluation's, "
-        "to be read with the curves: sspg ahead on a-run at 4000 steps (at 2000 steps behind, -4; "
-        "at 3000 steps cannot tell apart, +0)."
-    ), text
-    assert "b-run at" not in text
+    text = table.reading(load_groups(find_runs([str(runs)])), 4000, "sac")
+    a_run = next(line for line in text.splitlines() if line.startswith("| a-run"))
+    assert "**ahead** | 2k behind, -4.0 [" in a_run and "; 3k comparable, +0.0 [" in a_run, a_run
+    assert next(line for line in text.splitlines() if line.startswith("| b-run")).endswith("**ahead** | steady | - |")
 
 
 def test_the_figure_keeps_each_agents_colour_in_every_panel_and_has_one_legend(tmp_path):
     runs = _sweep(tmp_path / "runs")
     for seed in range(3):  # An agent on the second task only: the one that would shift colours per panel.
         fake_run(runs, "dmc:b-run", "aaa", seed, [1, 2])
-    fig = table.draw(load_groups(find_runs([str(runs)])), table.load_reference(_reference(tmp_path / "ref.json")))
+    fig = figures.draw(load_groups(find_runs([str(runs)])), load_reference(_reference(tmp_path / "ref.json")))
     colours = {}
     for ax in fig.axes:
         assert ax.get_legend() is None
@@ -131,12 +127,12 @@ def test_the_figure_leaves_out_published_figures_past_its_budget_and_names_the_b
     path = tmp_path / "ref.json"
     twins = [{"agent": "SAC", "source": "a CSV", "step": step, "scores": {"dmc:a-run": 300}} for step in (2000, 6000)]
     path.write_text(json.dumps({"published": twins}))
-    groups, reference = load_groups(find_runs([str(runs)])), table.load_reference(str(path))
-    both = table.draw(groups, reference)
+    groups, reference = load_groups(find_runs([str(runs)])), load_reference(str(path))
+    both = figures.draw(groups, reference)
     labels = [t.get_text() for t in both.legends[0].get_texts()]
     assert labels[-2:] == ["SAC at 2k, published (a CSV)", "SAC at 6k, published (a CSV)"]
     assert [ax.get_xlim()[1] > 6000 for ax in both.axes if ax.get_title() == "dmc:a-run"] == [True]
-    within = table.draw(groups, reference, budget=2000)
+    within = figures.draw(groups, reference, budget=2000)
     assert [t.get_text() for t in within.legends[0].get_texts()][-1] == "SAC, published (a CSV)"
     assert [ax.get_xlim()[1] < 6000 for ax in within.axes if ax.get_title() == "dmc:a-run"] == [True]
     assert len(within.axes) == 4 and {ax.get_subplotspec().get_geometry()[:2] for ax in within.axes} == {(2, 2)}
@@ -148,9 +144,9 @@ def test_the_figure_wraps_long_sources_so_its_legend_is_no_wider_than_its_panels
     long = " ".join(["a CSV of a paper's baseline, its protocol and its version said at length"] * 3)
     sets = [{"agent": f"SAC {i}", "source": long, "step": 4000, "scores": {"dmc:a-run": 300}} for i in range(3)]
     path.write_text(json.dumps({"published": sets}))
-    fig = table.draw(load_groups(find_runs([str(runs)])), table.load_reference(str(path)))
+    fig = figures.draw(load_groups(find_runs([str(runs)])), load_reference(str(path)))
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert all(len(line) <= table.LEGEND_WIDTH for label in labels for line in label.splitlines())
+    assert all(len(line) <= figures.LEGEND_WIDTH for label in labels for line in label.splitlines())
     assert labels[-1].replace("\n", " ") == f"SAC 2, published ({long})"
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
@@ -182,18 +178,18 @@ def test_table_reads_several_sweep_folders(tmp_path):
 
 def test_mean_difference_interval_and_verdict():
     a, b = np.array([10.0, 11, 12, 13, 14]), np.array([0.0, 1, 2, 3, 4])
-    d, low, high = table.mean_difference(a, b)
+    d, low, high = stats.mean_difference(a, b)
     assert d == 10 and 8 < low < 10 < high < 12
-    assert table.verdict(low, high) == "ahead" and table.verdict(-high, -low) == "behind"
-    d, low, high = table.mean_difference(a, a[::-1])
-    assert d == 0 and table.verdict(low, high) == "cannot tell apart"
+    assert verdict(low, high, 1.0) == "ahead" and verdict(-high, -low, 1.0) == "behind"
+    d, low, high = stats.mean_difference(a, a[::-1])
+    assert d == 0 and verdict(low, high, 100.0) == "comparable" and verdict(low, high, 1e-3) == "undecided"
 
 
 def test_an_agents_intervals_do_not_move_when_another_agent_joins_the_table():
     """A cell landing adds its row; every other row's bootstrap interval stays as it was."""
     sspg, sac = np.array(SSPG["dmc:b-run"], float)[:, None], np.array(SAC["dmc:b-run"], float)[:, None]
-    _, alone = table._estimates({"sspg": sspg})
-    _, joined = table._estimates({"sac": sac, "sspg": sspg})
+    _, alone = stats.estimates({"sspg": sspg})
+    _, joined = stats.estimates({"sac": sac, "sspg": sspg})
     np.testing.assert_array_equal(alone["sspg"], joined["sspg"])
 
 
@@ -271,17 +267,16 @@ def test_a_table_of_mixed_precision_cells_names_each_rows_precision_and_the_cros
     for seed in range(5):  # sac's a-run cell ran in bfloat16; every other cell (no field: float32) did not.
         _set_precision(runs / f"sac-dmc_a-run-seed{seed}", "bfloat16")
     groups = load_groups(find_runs([str(runs)]))
-    text = table.tables(groups, [2000], baseline="sac")
+    text = tables.tables(groups, [2000], baseline="sac")
     a_run = text[text.index("### dmc:a-run") : text.index("### dmc:b-run")]
     assert "| agent | seeds | precision | mean [95% CI] |" in a_run
     assert _row(text, "### dmc:a-run", "sac").startswith("| sac | 5 | bfloat16 | ")
     assert _row(text, "### dmc:a-run", "sspg").startswith("| sspg | 5 | float32 | ")
     assert _row(text, "### dmc:b-run", "sac").startswith("| sac | 5 | float32 | ")
     # The reading marks the one comparison that crosses precisions, and only that one.
-    assert table.reading(groups, [2000], "sac").startswith(
-        "At 2000 steps, by the 95% interval of its mean return minus sac's, sspg is ahead on a-run "
-        "(+800, float32 against bfloat16) and indistinguishable from it on b-run (-50)."
-    )
+    rows = table.reading(groups, 2000, "sac").splitlines()[2:]
+    assert rows[0].startswith("| a-run | sspg - sac (float32 against bfloat16) |")
+    assert rows[1].startswith("| b-run | sspg - sac | ")
 
 
 def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
@@ -289,8 +284,8 @@ def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
     for run in runs.iterdir():
         _set_precision(run, "bfloat16")  # One precision, whichever: nothing to tell rows apart by.
     groups = load_groups(find_runs([str(runs)]))
-    assert "precision" not in table.tables(groups, [2000], baseline="sac")
-    assert "against" not in table.reading(groups, [2000], "sac")
+    assert "precision" not in tables.tables(groups, [2000], baseline="sac")
+    assert "against" not in table.reading(groups, 2000, "sac")
 
 
 def test_a_measured_figure_set_is_labelled_measured_not_published(tmp_path):
@@ -315,7 +310,7 @@ def test_the_aggregate_holds_published_sets_of_its_own_budget_only(tmp_path):
     out = str(tmp_path / "r")
     assert table.main([str(runs), "--reference", str(tmp_path / "ref.json"), "--baseline", "sac", "--out", out]) == 0
     text = open(out + ".md").read()
-    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("At 2000 steps")]
+    aggregate = text[text.index("### Aggregate over 2 tasks") : text.index("| task | comparison")]
     assert [line for line in aggregate.splitlines() if "published" in line] == [
         "| SAC, published (a CSV) | 2 x - | 0.500 | - |"  # (300 + 700) / 2 / 1000; not the 1000-step set's 1.000.
     ]
@@ -339,21 +334,23 @@ def test_a_single_run_is_placed_among_the_baselines_seeds_not_held_against_its_m
     ]
     (tmp_path / "ref.json").write_text(json.dumps(ref))
     reading = table.reading(
-        load_groups(find_runs([str(runs)])), [2000], "sac", table.load_reference(str(tmp_path / "ref.json"))
+        load_groups(find_runs([str(runs)])), 2000, "sac", load_reference(str(tmp_path / "ref.json"))
     )
-    assert "interval of its mean over seeds" not in reading  # Neither set is a mean: no verdict against ours.
-    assert reading.endswith(
-        "Held against our sac's seeds, not its mean, as a single run is one draw: SB3 (one run) lies among them "
-        "on a-run (125; 2 of 5 above it), above all 5 on b-run (900 against 450 to 850; chance 1 in 6 for one "
-        "run of the same distribution); Low (one run too) lies below all 5 on a-run (50 against 100 to 140; "
-        "chance 1 in 6 for one run of the same distribution)."
-    ), reading
+    assert "ours below it" not in reading and "ours above it" not in reading  # Neither set is a mean.
+    places = [line.rsplit(" | ", 1)[-1] for line in reading.splitlines() if "one run" in line]
+    assert places == [
+        "among our seeds (2 of 5 above it) |",
+        "above all 5 of our seeds (chance 1 in 6 for one run of the same distribution) |",
+        "below all 5 of our seeds (chance 1 in 6 for one run of the same distribution) |",
+    ], reading
 
 
 def test_a_mean_of_several_runs_is_still_held_against_our_mean(tmp_path):
     """`seeds` above 1 (or unsaid) keeps the interval verdict; only a single run is placed among seeds."""
     runs = _sweep(tmp_path / "runs")
     ref = _reference(tmp_path / "ref.json", seeds=10)  # State SAC: a-run 500, a mean of 10 runs.
-    reading = table.reading(load_groups(find_runs([str(runs)])), [2000], "sac", table.load_reference(ref))
-    assert "is below State SAC (a paper) on a-run (120 against 500)" in reading
-    assert "single run" not in reading
+    reading = table.reading(load_groups(find_runs([str(runs)])), 2000, "sac", load_reference(ref))
+    assert "| a-run | 2k | 120 (5 seeds) | 500 | State SAC, published: a paper (mean of 10 runs) | ours below it |" in (
+        reading
+    )
+    assert "of our seeds" not in reading

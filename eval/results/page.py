@@ -1,0 +1,91 @@
+"""What every campaign page says of its cells: how many are finished, in which precision, and on what machine.
+
+A study's cells are its sweep files' cells under `benchmarks/results/<name>/`; each finished cell's
+`cell.json` records the machine it ran on (`launch.sweeping.machine`; older cells the CPU only, or
+nothing, which the table says as "not recorded").
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import json
+import os
+
+from launch.sweeping.grid import CELL_FILE, Cell, expand, finished, load_python_file, saved_precision
+from launch.sweeping.machine import NOT_RECORDED
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # eval/results/ -> the project.
+RESULTS = os.path.join(ROOT, "benchmarks", "results")
+PAGES = os.path.join(ROOT, "docs", "results")
+
+
+def study_cells(*names: str) -> list[Cell]:
+    """Every cell of `sweeps/<name>.py` under `benchmarks/results/<name>/`, for each name (runnable here or not)."""
+    cells = []
+    for name in names:
+        sweep = load_python_file(f"sweeps/{name}.py", "sweep file", f"sweeps/{name}.py").get_config()
+        cells += expand(sweep, os.path.join(RESULTS, name), check=False)
+    return cells
+
+
+def cells_status(cells: list[Cell]) -> str:
+    """How many of a study's cells are finished, and in which precisions they ran (a line)."""
+    done = [cell for cell in cells if finished(cell) is not None]
+    seeds = sorted({len(cell.seeds) for cell in cells})
+    what = f"{' or '.join(map(str, seeds))} seed{'s' if seeds != [1] else ''}"
+    kinds = collections.Counter(saved_precision(cell.workdir) or "an unknown precision" for cell in done)
+    precisions = ", ".join(f"{n} in {p}" for p, n in sorted(kinds.items(), key=lambda item: (-item[1], item[0])))
+    return f"Cells finished: {len(done)} of {len(cells)} (a cell is one task x arm x {what}" + (
+        f"; {precisions}).\n" if precisions else ").\n"
+    )
+
+
+def machine_of(workdir: str) -> tuple[str, str, str]:
+    """`(cpu, torch, threads)` from a finished cell's `cell.json`, each `NOT_RECORDED` where it is not there."""
+    try:
+        with open(os.path.join(workdir, CELL_FILE)) as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        record = {}
+    return tuple(str(record.get(k, NOT_RECORDED)) for k in ("cpu", "torch", "threads"))
+
+
+def machines_table(workdirs: list[str]) -> str:
+    """The machines finished cells ran on, with how many cells each (a table), or "" where all are alike."""
+    by = collections.Counter(machine_of(w) for w in workdirs if os.path.exists(os.path.join(w, CELL_FILE)))
+    if len(by) < 2:
+        return ""
+    lines = ["| CPU | torch | threads | cells |", "|---|---|---|---|"]
+    for (cpu, torch, threads), n in sorted(by.items(), key=lambda item: (-item[1], item[0])):
+        lines.append(f"| {cpu} | {torch} | {threads} | {n} |")
+    return "\n".join(lines) + "\n"
+
+
+def relative(path: str) -> str:
+    """`path` from the project's root, as pages cite it (no machine's paths)."""
+    return os.path.relpath(path, ROOT)
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """A campaign's page: its own generated page (`body`), and what the index shows of it (`headline`)."""
+
+    name: str  # docs/results/<name>.md
+    title: str
+    headline: str  # Markdown for RESULTS.md: the verdicts in a small table, or where the campaign stands.
+    body: str  # Markdown of the page, after its title.
+    figure: str | None = None  # The figure's file name beside the page, if it has one.
+
+
+def campaign(dirs: list[str], steps: list[int], reference, baseline: str, figure_name: str):
+    """What a campaign's page starts with, from its cells' logs: `(groups, tasks' tables, the figure's name)`;
+    the figure is drawn into `docs/results/<figure_name>` (its bands at the largest of `steps`)."""
+    from eval.plot import find_runs, load_groups
+    from eval.results.figures import figure
+    from eval.results.tables import tables
+
+    groups = load_groups(find_runs(dirs))
+    os.makedirs(PAGES, exist_ok=True)
+    figure(groups, os.path.join(PAGES, figure_name), reference, max(steps))
+    return groups, tables(groups, steps, reference, baseline).replace("### ", "#### ")

@@ -1,0 +1,138 @@
+"""Gymnasium MuJoCo v5: the paper's claim, SSPG against SAC, at 100k steps (`sweeps/gym100k.py`; 300k's sweep,
+`sweeps/gym300k.py`, has its own section once it has cells).
+
+The paper's sentence, "SSPG performs comparably or outperforms SAC in all environments", is about its
+Figure 1: Ant, Hopper, Reacher, Swimmer, Walker2d and Humanoid (`PAPER_TASKS`). Per task it holds for an
+arm where the margin rule says ahead or comparable; over the tasks it holds where it holds on every one
+of them. HalfCheetah is in the paper's Table 1 only, with no SAC row: it stays in the tables, labelled
+as outside the claim.
+"""
+
+from __future__ import annotations
+
+import os
+
+from eval.plot import agent_label, find_runs
+from eval.results import comparisons as cmp
+from eval.results.learners import learner_stats, learners_table
+from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
+from eval.results.published import against_references
+from eval.results.reference import load_reference
+from eval.results.tables import results
+from eval.results.training import last_training_returns, training_comparisons, training_table
+
+REFERENCE = "eval/results/references/gym.json"
+BASELINE = "sac"
+ARMS = ("sspg", "sspg-fixed")  # Held against sac: our default (learned alpha) and the paper's (alpha 0.2).
+PAPER_TASKS = ("gym:Ant-v5", "gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5", "gym:Walker2d-v5", "gym:Humanoid-v5")
+EVERY = 10_000
+
+PROTOCOL = """\
+- Tasks: Gymnasium MuJoCo v5. The paper's Figure 1 (its claim): Ant, Hopper, Reacher, Swimmer, Walker2d,
+  Humanoid. HalfCheetah (its Table 1 only, no SAC row) is shown, outside the claim.
+- Arms, no per-task tuning: `sspg` (the default: alpha learned toward -|A| on `H(.|s')`), `sspg-fixed`
+  (alpha 0.2, the paper's and the authors' setting, made for Gym's reward scale), `sac` (as shipped).
+- Seeds 0-4 trained as one group a cell, float32, {budget} steps, 10k uniform random steps first (with
+  updates from step 257, as the paper's Algorithm 1); deterministic evaluation (`tanh(mu)`, 10 episodes)
+  every 10k steps on a separately seeded environment.{early}
+- Published SAC figures and the aggregate's normalisers: SimbaV2's SAC baseline on Gym **v4** (the same
+  robots; v5 fixes bugs and changes some defaults), the mean of 10 seeds at the step shown
+  (`eval/results/references/gym.json` says where each figure comes from).
+- Verdicts: the margin rule (10% of sac's mean at the budget; over tasks, of its mean normalised score),
+  each checked at the two evaluations before; see [verdicts](verdicts.md).
+- Run: `python launch/sweep.py --sweep=sweeps/{name}.py --dir=benchmarks/results/{name}`.
+"""
+
+
+def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
+    step = steps[-1]
+    budget = f"{step // 1000}k"
+    directory = os.path.join(RESULTS, name)
+    cells = study_cells(name)
+    title = f"Gymnasium MuJoCo v5 at {budget}: the paper's claim, SSPG against SAC"
+    early = " At 100k this tests the claim early in training only: the paper's curves run past 300k." * (
+        step == 100_000
+    )
+    protocol = PROTOCOL.format(budget=budget, early=early, name=name)
+    status = cells_status(cells)
+    if not any(os.path.exists(os.path.join(c.workdir, "cell.json")) for c in cells):
+        body = "\n".join(["## Protocol\n", protocol, status])
+        return Study(name, title, f"{status}No cell has finished yet.\n", body)
+    reference = load_reference(REFERENCE)
+    groups, tables = campaign([directory], list(steps), reference, BASELINE, f"{name}.png")
+    envs = sorted({e for e, _ in groups})
+    rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
+    paper = [e for e in PAPER_TASKS if e in envs]
+    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, reference.normalise, paper))]
+    runs = find_runs([directory])
+    returns = last_training_returns(runs, step, agent_label)
+    training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
+    default = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sspg-fixed", step))]
+    machines = machines_table([c.workdir for c in cells])
+    claim = _claim_table(rows, overall, paper)
+    published = reference.training[0] if reference.training else None
+    body = [
+        "## Protocol\n",
+        protocol,
+        status,
+        *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
+        "## Each task\n",
+        tables,
+        f"![Gymnasium curves]({name}.png)\n",
+        "## The paper's claim\n",
+        claim,
+        "Each task, each arm against sac:\n",
+        cmp.table(_outside(rows)),
+        f"Over the paper's tasks that have cells ({', '.join(e.split(':')[-1] for e in paper)}; each task's "
+        "difference divided by its normaliser in the reference):\n",
+        cmp.table(overall, digits=3),
+        "## Our SAC against published SAC\n",
+        "A claim against a weaker SAC than the field's says less; the SAC parity study "
+        "([sac_parity](sac_parity.md)) measures a peer on this protocol.\n",
+        against_references(results(groups, [step], BASELINE), BASELINE, reference.published),
+        "## The paper's metric: the last training episode\n",
+        f"Each seed's last training episode ending by {budget} (mean ± sample std over seeds, their number in "
+        "brackets), beside the paper's Table 1 (Gym **v2**, at a budget it does not state: where ours stand, "
+        "not who wins). Training acts on the policy's samples, evaluation on `tanh(mu)`, so the two can "
+        "disagree.\n",
+        training_table(returns, published, [a for a in (*ARMS, BASELINE) if any(a in v for v in returns.values())]),
+        "By the same rule:\n",
+        cmp.table(_outside(training)),
+        "## Our default against the paper's setting\n",
+        "`sspg` (alpha learned) minus `sspg-fixed` (alpha 0.2), by the same rule:\n",
+        cmp.table(_outside(default)),
+        "## What the learners report\n",
+        learners_table(learner_stats([directory], step), step),
+    ]
+    return Study(name, title, claim, "\n".join(body), f"{name}.png")
+
+
+def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
+    """Rows with a task outside the paper's claim labelled as such."""
+    import dataclasses
+
+    return [r if r.env in PAPER_TASKS else dataclasses.replace(r, env=r.env + " (outside the claim)") for r in rows]
+
+
+def _claim_table(rows: list[cmp.Comparison], overall: list[cmp.Comparison], paper: list[str]) -> str:
+    """Per arm: each paper task's verdict, the claim over the paper's tasks, and over them in aggregate."""
+    names = [e.split(":")[-1] for e in PAPER_TASKS]
+    lines = [
+        "| arm - sac | " + " | ".join(names) + " | the claim over the paper's 6 | over its tasks with cells |",
+        "|---" * (len(names) + 3) + "|",
+    ]
+    for arm in ARMS:
+        mine = {r.env: r for r in rows if r.arm == arm}
+        if not mine:
+            continue
+        cells = [f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)") if e in mine else "no cells" for e in PAPER_TASKS]
+        claimed = cmp.claim([mine[e] for e in PAPER_TASKS if e in mine], len(PAPER_TASKS))
+        agg = next((r for r in overall if r.arm == arm), None)
+        overall_word = f"{agg.verdict.word} ({agg.verdict.shown(3)})" if agg else "-"
+        lines.append(f"| {arm} | " + " | ".join(cells) + f" | **{claimed}** | {overall_word} |")
+    lines.append(
+        "\nA task's verdict is the margin rule's at the budget; `(unsteady)`: one of the two evaluations before it "
+        "gives another (the table below has their numbers). The claim holds only where every one of the six "
+        "tasks is ahead or comparable."
+    )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,141 @@
+"""Is our SAC a good SAC? A peer on our protocol, and each difference from the field's SAC alone.
+
+Cells: `sweeps/sac_parity.py` (three one-change arms on Hopper-v5, `sac` on Hopper-v4) and
+`benchmarks/sb3_sac_cells.py` (Stable-Baselines3's SAC, `sb3-sac`, on Hopper-v5 and Walker2d-v5), all in
+`benchmarks/results/sac_parity/`; `sac` on v5 is gym100k's committed cell (the same protocol). Questions:
+ours against SB3's per task (parity by the margin rule, SB3's mean the baseline); each arm against `sac`
+on Hopper-v5; `sac` on Hopper-v4 against SimbaV2's v4 figure. No default changes on this evidence alone.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from eval.plot import find_runs, load_groups
+from eval.results import comparisons as cmp
+from eval.results.figures import figure
+from eval.results.page import PAGES, RESULTS, Study, cells_status, machines_table, study_cells
+from eval.results.published import where
+from eval.results.reference import load_reference
+from eval.results.stats import at
+from eval.results.tables import tables
+
+NAME = "sac_parity"
+STEP = 100_000
+PEER = "sb3-sac"
+PEER_TASKS = ("gym:Hopper-v5", "gym:Walker2d-v5")
+ARMS = {  # arm -> the one difference from `sac` it tests
+    "sac-no-warmup-updates": "no update before 10k steps (SB3, jaxrl; CleanRL before 5k)",
+    "sac-half-entropy": "target entropy -|A|/2 (jaxrl)",
+    "sac-torch-init": "PyTorch's nn.Linear initialisation (SB3, CleanRL)",
+}
+V4, V5 = "gym:Hopper-v4", "gym:Hopper-v5"
+REFERENCE = "eval/results/references/gym.json"
+
+PROTOCOL = """\
+- Every cell is gym100k's protocol unchanged: 5 seeds, 100k steps, float32, 10k uniform random steps first,
+  10 deterministic evaluation episodes every 10k on a separately seeded environment.
+- `sb3-sac`: Stable-Baselines3 2.9.2's SAC with its own defaults and `learning_starts=10000` (so no update
+  during the random steps), one seed a process, one thread, evaluated on our own evaluation environments
+  (`benchmarks/sb3_sac_cells.py`).
+- The arms, each one change from `sac` as shipped: {arms}.
+- `sac` on Hopper-v4 sets our SAC beside SimbaV2's v4 figure without the version in between.
+- Verdicts: the margin rule (10% of the baseline's mean); see [verdicts](verdicts.md). No default changes
+  here: the claim tables rest on the shipped protocol.
+- Run: `python launch/sweep.py --sweep=sweeps/sac_parity.py --dir=benchmarks/results/sac_parity` and
+  `python benchmarks/sb3_sac_cells.py --env=gym:Hopper-v5 --dir=benchmarks/results/sac_parity` (and Walker2d-v5).
+"""
+
+
+def _groups():
+    """Our `sac` on the peer's tasks from gym100k, and every cell of this study."""
+    dirs = [os.path.join(RESULTS, n) for n in ("gym100k", NAME) if os.path.isdir(os.path.join(RESULTS, n))]
+    groups = load_groups(find_runs(dirs))
+    wanted = {*PEER_TASKS, V4}
+    return {(e, a): s for (e, a), s in groups.items() if e in wanted and (a != "sspg" and not a.startswith("sspg-"))}
+
+
+def _peer_cells() -> list[str]:
+    return [os.path.join(RESULTS, NAME, e.replace(":", "_"), PEER, "seeds0-4") for e in PEER_TASKS]
+
+
+def build() -> Study:
+    cells = study_cells(NAME)
+    status = cells_status(cells).rstrip("\n")
+    peers = [p for p in _peer_cells() if os.path.exists(os.path.join(p, "cell.json"))]
+    status += f" The peer's cells: {len(peers)} of {len(PEER_TASKS)} finished.\n"
+    title = "Is our SAC a good SAC? A peer on our protocol, each difference alone"
+    arms = "; ".join(f"`{a}`: {why}" for a, why in ARMS.items())
+    protocol = PROTOCOL.format(arms=arms)
+    groups = _groups()
+    reference = load_reference(REFERENCE)
+    parity = [r for e in PEER_TASKS if (r := cmp.comparison(groups, e, "sac", PEER, STEP))]
+    effects = [r for a in ARMS if (r := cmp.comparison(groups, V5, a, "sac", STEP))]
+    v4 = at(groups.get((V4, "sac"), []), STEP)
+    simba = next((p for p in reference.published if p.step == STEP and V5 in p.scores and "v4" in p.agent), None)
+    os.makedirs(PAGES, exist_ok=True)
+    figure(groups, os.path.join(PAGES, f"{NAME}.png"), None, STEP)
+    machines = machines_table([c.workdir for c in cells] + _peer_cells())
+    words = _words(parity, effects, v4, simba)
+    body = [
+        "## Protocol\n",
+        protocol,
+        status,
+        *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
+        "## What it finds\n",
+        words,
+        "## Ours against Stable-Baselines3's SAC\n",
+        "`sac - sb3-sac`, SB3's mean the baseline of the margin:\n",
+        cmp.table(parity) or "No task has both yet.\n",
+        "## Each difference alone, on Hopper-v5\n",
+        cmp.table(effects) or "No arm has reached 100k yet.\n",
+        "## Hopper-v4 against SimbaV2's v4 figure\n",
+        _v4_line(v4, simba),
+        "## Each task\n",
+        tables(groups, [STEP]).replace("### ", "#### "),
+        f"![SAC parity curves]({NAME}.png)\n",
+    ]
+    return Study(NAME, title, words, "\n".join(body), f"{NAME}.png")
+
+
+def _v4_line(v4: np.ndarray, simba) -> str:
+    if not len(v4):
+        return "The Hopper-v4 cell has not reached 100k yet.\n"
+    figure_ = simba.scores[V5][0] if simba else None
+    ours = f"Our `sac` on Hopper-v4 at 100k: {v4.mean():.0f} over {len(v4)} seeds"
+    if figure_ is None:
+        return ours + ".\n"
+    return f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds): {where(v4, figure_, single=False)}.\n"
+
+
+def _words(parity, effects, v4, simba) -> str:
+    """The verdict in words, one bullet a finding, each from its rows."""
+    bullets = []
+    for r in parity:
+        if r.verdict.word in ("comparable", "ahead"):
+            said = f"parity with SB3 by the margin ({r.verdict.word})"
+        elif r.verdict.word == "behind":
+            said = f"ours falls short of SB3 by {-r.verdict.difference:.0f} ({r.verdict.shown()})"
+        else:
+            said = f"the data cannot decide parity with SB3 (about {r.to_decide or 'more than 200'} seeds would)"
+        bullets.append(f"- {r.task}: {said}; `sac - sb3-sac` {r.verdict.shown()}, margin {r.verdict.margin:.0f}.")
+    missing = [t for t in PEER_TASKS if t not in {r.env for r in parity}]
+    if missing:
+        bullets.append(f"- Parity with SB3 not yet measured on {', '.join(t.split(':')[-1] for t in missing)}.")
+    ahead = [r for r in effects if r.verdict.word == "ahead"]
+    for r in effects:
+        bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: **{r.verdict.word}**, {r.verdict.shown()}.")
+    if ahead:
+        bullets.append(
+            "- A change ahead by its interval is a candidate cause of the gap, not a recommendation: it is run on "
+            "Walker2d-v5 before this page recommends it (" + ", ".join(f"`{r.arm}`" for r in ahead) + ")."
+        )
+    elif len(effects) == len(ARMS):
+        bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
+    else:
+        bullets.append(f"- {len(ARMS) - len(effects)} of the {len(ARMS)} one-change arms have not reached 100k yet.")
+    if len(v4) and simba:
+        bullets.append(f"- Hopper-v4: {_v4_line(v4, simba).strip()}")
+    return "\n".join(bullets) + "\n"

@@ -1,0 +1,81 @@
+"""The paper's own metric: the return of each seed's last training episode by a budget (train.csv), beside a
+paper's table and read by the same rule as the evaluations.
+
+Training episodes act on the policy's samples and evaluation on `tanh(mu)`, so the two metrics can disagree.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from eval.results.comparisons import LOOKBACK, Comparison, compare, row
+from eval.results.reference import Published
+
+EPISODE = 1000  # The longest episode: a seed's last episode by a budget must end within this many steps of it.
+
+
+def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[str, np.ndarray]]:
+    """`{env: {arm: [seeds]}}`: each seed's return of its last training episode ending by `step`.
+
+    A seed counts when that episode ends within `EPISODE` steps of `step`, so a seed short of the
+    budget is left out. `label(config)` names a run's arm.
+    """
+    from launch.loggers import read_rows
+    from launch.training.resolve import read_config_json
+
+    out: dict[str, dict[str, list[float]]] = {}
+    for run in runs:
+        config = read_config_json(run)
+        path = os.path.join(run, "metrics", "train.csv")
+        if not os.path.exists(path):
+            continue
+        _, rows = read_rows(path)
+        rows = [r for r in rows if int(float(r["step"])) <= step and r.get("episode_return") not in (None, "")]
+        if config and rows and int(float(rows[-1]["step"])) >= step - EPISODE:
+            out.setdefault(config["env"], {}).setdefault(label(config), []).append(float(rows[-1]["episode_return"]))
+    return {env: {arm: np.asarray(v) for arm, v in arms.items()} for env, arms in out.items()}
+
+
+def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | None, arms: list[str]) -> str:
+    """Our last training episodes (mean ± sample std over seeds, ddof 1, and how many) beside the paper's table."""
+    head = ["task", *([f"{paper.agent} ({paper.spread})"] if paper else []), *arms]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for env in sorted(scores):
+        row = [env]
+        if paper:
+            mean, spread = paper.scores.get(env, (None, None))
+            row.append("-" if mean is None else f"{mean:.0f}" + (f" ± {spread:.0f}" if spread is not None else ""))
+        for arm in arms:
+            v = scores[env].get(arm)
+            if v is None:
+                row.append("-")
+            else:
+                std = f" ± {v.std(ddof=1):.0f}" if len(v) > 1 else ""
+                row.append(f"{v.mean():.0f}{std} ({len(v)})")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def training_comparisons(
+    runs: list[str], step: int, every: int, label, arms: tuple[str, ...], baseline: str
+) -> list[Comparison]:
+    """Each arm's last-training-episode return minus `baseline`'s per task at `step`, by the margin rule, with the
+    same metric `LOOKBACK` evaluation intervals (`every`) earlier as its steadiness."""
+    now = last_training_returns(runs, step, label)
+    earlier = {s: last_training_returns(runs, s, label) for s in range(step - LOOKBACK * every, step, every) if s > 0}
+    rows = []
+    for env in sorted(now):
+        for arm in arms:
+            a, b = now[env].get(arm), now[env].get(baseline)
+            if a is None or b is None:
+                continue
+            before = []
+            for s, returns in earlier.items():
+                x, y = returns.get(env, {}).get(arm), returns.get(env, {}).get(baseline)
+                if x is not None and y is not None and (v := compare(x, y)) is not None:
+                    before.append((s, v))
+            if (found := row(env, arm, baseline, step, a, b, before)) is not None:
+                rows.append(found)
+    return rows
