@@ -1,6 +1,6 @@
 """Writes every results page from the committed logs: RESULTS.md (the index) and docs/results/*.md.
 
-    python eval/make_results.py
+python eval/make_results.py
 """
 
 import os

@@ -80,13 +80,25 @@ CASES = [
         "finished, its cost across resumes",
         lambda w: _finished(w, {"steps": 300, "seconds": 60.0, "run_seconds": 5400.0}),
         "finished",
-        f"{CELL}: finished, 300 steps in 1.5 h.",
+        f"{CELL}: finished, 300 steps in 90 min.",
+    ),
+    (
+        "finished in seconds: said in seconds, not as 0.0 h",
+        lambda w: _finished(w, {"steps": 300, "seconds": 12.0, "run_seconds": 12.0}),
+        "finished",
+        f"{CELL}: finished, 300 steps in 12 s.",
+    ),
+    (
+        "finished in hours",
+        lambda w: _finished(w, {"steps": 300, "seconds": 60.0, "run_seconds": 9000.0}),
+        "finished",
+        f"{CELL}: finished, 300 steps in 2.5 h.",
     ),
     (
         "finished by an older driver: its last evaluation's clock, not its last process's seconds",
         lambda w: _finished(w, {"steps": 300, "seconds": 60.0, "last_eval": [{"wall_time": 1800.0}]}),
         "finished",
-        f"{CELL}: finished, 300 steps in 0.5 h.",
+        f"{CELL}: finished, 300 steps in 30 min.",
     ),
     (
         "a record whose evaluations were cut is not finished",

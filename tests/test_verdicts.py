@@ -1,4 +1,4 @@
-"""The margin rule, the seeds a study would need to decide, and steadiness, on constructed data whose answers are known."""
+"""The margin rule, the seeds a study would need to decide, and steadiness, on constructed data with known answers."""
 
 import math
 

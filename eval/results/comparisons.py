@@ -32,6 +32,7 @@ class Comparison:
     to_decide: int | None = None  # Seeds an arm to decide an undecided verdict; None past the largest count.
     precisions: tuple[str, str] = ("float32", "float32")
     estimated: bool = True  # Whether `to_decide` was estimated (not for the aggregate over tasks).
+    note: str = ""  # Said after the verdict, e.g. that neither arm learns on the task.
 
     @property
     def steady(self) -> bool:
@@ -132,16 +133,18 @@ def digits_for(rows: list[Comparison]) -> int:
 
 def table(rows: list[Comparison], digits: int | None = None) -> str:
     """Rows as a markdown table, one verdict a row: the difference, margin and verdict, the evaluations before
-    (`steady`, or each one's verdict and numbers where one differs), and the seeds that would decide it."""
+    (`steady`, or each one's verdict and numbers where one differs), and the seeds that would decide it.
+    Decimals are `digits`, or each row's own for its margin (`digits_for`)."""
     if not rows:
         return ""
-    digits = digits_for(rows) if digits is None else digits
+    fixed = digits
     lines = [
         "| task | comparison | seeds | difference [95% CI] | margin | verdict | the evaluations before | "
         "seeds to decide |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        digits = digits_for([r]) if fixed is None else fixed
         across = f" ({r.precisions[0]} against {r.precisions[1]})" if r.precisions[0] != r.precisions[1] else ""
         before = "steady" if r.steady else "; ".join(f"{_k(s)} {v.word}, {v.shown(digits)}" for s, v in r.before)
         if not r.before:
@@ -149,9 +152,10 @@ def table(rows: list[Comparison], digits: int | None = None) -> str:
         decide = "-"
         if r.verdict.word == "undecided":
             decide = f"about {r.to_decide}" if r.to_decide else "more than 200" if r.estimated else "not estimated"
+        word = f"**{r.verdict.word}**" + (f" ({r.note})" if r.note else "")
         lines.append(
             f"| {r.task} | {r.arm} - {r.baseline}{across} | {r.seeds[0]}, {r.seeds[1]} | {r.verdict.shown(digits)} | "
-            f"{r.verdict.margin:.{digits}f} | **{r.verdict.word}** | {before} | {decide} |"
+            f"{r.verdict.margin:.{digits}f} | {word} | {before} | {decide} |"
         )
     return "\n".join(lines) + "\n"
 

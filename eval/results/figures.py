@@ -102,5 +102,3 @@ def draw(groups, reference: Reference | None = None, budget: int | None = None):
     legend_height = legend.get_window_extent().height / fig.dpi
     fig.tight_layout(rect=(0, (legend_height + 0.1) / fig.get_size_inches()[1], 1, 1))
     return fig
-
-

@@ -214,5 +214,3 @@ def _aggregate_lines(envs, steps, finals, norm, used, complete, agents, referenc
         lines.append(f"\nNot in the aggregate (not run on every task): {', '.join(left)}.")
     lines.append("\nNormalised by: " + ", ".join(f"{e} {used[e]}" for e in envs) + ".")
     return lines
-
-

@@ -1,4 +1,4 @@
-"""What a difference's interval allows saying, with a margin declared before the data, and how many seeds would decide it.
+"""What a difference's interval allows, by a margin declared before the data; how many seeds would decide it.
 
 The rule (for `arm - baseline`, a 95% interval `[low, high]` and a margin `m > 0`):
 
@@ -64,7 +64,9 @@ class Verdict:
         return verdict(self.low, self.high, self.margin)
 
     def shown(self, digits: int = 0) -> str:
-        """`-19 [-285, +259]`, at `digits` decimals."""
+        """`-19 [-285, +259]`, at `digits` decimals (one at least where the difference is under 1: +0.6, not +1)."""
+        if digits == 0 and abs(self.difference) < 1:
+            digits = 1
         return f"{self.difference:+.{digits}f} [{self.low:+.{digits}f}, {self.high:+.{digits}f}]"
 
 

@@ -24,7 +24,7 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
     record = grid.finished(cell)
     if record is not None:
         seconds = _run_seconds(record)
-        cost = f" in {seconds / 3600:.1f} h" if seconds is not None else ""
+        cost = f" in {_ago(seconds)}" if seconds is not None else ""  # Short cells in s or min, not "0.0 h".
         return "finished", f"{cell.name}: finished, {record['steps']} steps{cost}."
     saved = checkpoints.list_checkpoints(checkpoints.checkpoint_dir(cell.workdir))
     trained = _last_training_row(cell)

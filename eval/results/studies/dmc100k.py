@@ -57,9 +57,26 @@ PROTOCOL = """\
 """
 
 
+NEITHER = 0.05  # Both arms' means under this share of NORM: neither learns there, and its verdict says so.
+
+
 def _rows(groups, pairs) -> list[cmp.Comparison]:
     envs = sorted({e for e, _ in groups})
-    return [r for arm, base in pairs for env in envs if (r := cmp.comparison(groups, env, arm, base, STEP))]
+    rows = [r for arm, base in pairs for env in envs if (r := cmp.comparison(groups, env, arm, base, STEP))]
+    return [_neither(groups, r) for r in rows]
+
+
+def _neither(groups, row: cmp.Comparison) -> cmp.Comparison:
+    """The row marked where both arms score under `NEITHER` of the most an episode scores: its sign says nothing
+    about the algorithms there."""
+    import dataclasses
+
+    from eval.results.stats import at
+
+    means = [at(groups[row.env, a], STEP).mean() for a in (row.arm, row.baseline)]
+    if max(means) < NEITHER * NORM:
+        return dataclasses.replace(row, note=f"neither learns: both under {NEITHER * NORM:g}")
+    return row
 
 
 def _over_tasks(groups, pairs) -> list[cmp.Comparison]:
@@ -108,7 +125,13 @@ def build() -> Study:
         "## What the learners report\n",
         learners_table(learner_stats(dirs, STEP), STEP),
     ]
-    return Study(NAME, "DMC-100k: SSPG against SAC, 6 tasks x 5 seeds at 100k", _headline(overall, per_task), "\n".join(body), f"{NAME}.png")
+    return Study(
+        NAME,
+        "DMC-100k: SSPG against SAC, 6 tasks x 5 seeds at 100k",
+        _headline(overall, per_task),
+        "\n".join(body),
+        f"{NAME}.png",
+    )
 
 
 def _questions(rows: list[cmp.Comparison], questions, digits: int | None = None) -> str:

@@ -80,7 +80,6 @@ def table(root: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-
 def _fidelity(root: str) -> list[str]:
     """The fidelity rerun: the paper's and the authors' SSPG beside our default, from the logs."""
     plot_curves(root)
@@ -145,8 +144,6 @@ def _against_default(groups) -> str:
         "the paper's results here; where they end above it, the closed form learns on that task, and where the gap is "
         "within a standard deviation over seeds, 3 seeds cannot order them."
     )
-
-
 
 
 def build() -> Study | None:

@@ -63,7 +63,9 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     envs = sorted({e for e, _ in groups})
     rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
     paper = [e for e in PAPER_TASKS if e in envs]
-    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, reference.normalise, paper))]
+    overall = [
+        r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, reference.normalise, paper))
+    ]
     runs = find_runs([directory])
     returns = last_training_returns(runs, step, agent_label)
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
@@ -125,7 +127,10 @@ def _claim_table(rows: list[cmp.Comparison], overall: list[cmp.Comparison], pape
         mine = {r.env: r for r in rows if r.arm == arm}
         if not mine:
             continue
-        cells = [f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)") if e in mine else "no cells" for e in PAPER_TASKS]
+        cells = [
+            f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)") if e in mine else "no cells"
+            for e in PAPER_TASKS
+        ]
         claimed = cmp.claim([mine[e] for e in PAPER_TASKS if e in mine], len(PAPER_TASKS))
         agg = next((r for r in overall if r.arm == arm), None)
         overall_word = f"{agg.verdict.word} ({agg.verdict.shown(3)})" if agg else "-"

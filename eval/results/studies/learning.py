@@ -40,7 +40,6 @@ def bars_table(root: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-
 def plot_curves(root: str) -> None:
     """`eval/plot.py` on a results folder, run from the repository root with relative paths, since the
     `curves.md` it writes records its command: no machine's paths."""
@@ -73,8 +72,6 @@ def _learning(name: str, heading: str, text: str, first_at: tuple | None = None)
         text = f"{text} {_first_at(root, *first_at)}"
     curves = f"![learning curves](../../benchmarks/results/{name}/curves.png)\n"  # The page is in docs/results/.
     return [f"{heading}\n", f"{text}\n", bars_table(root), curves]
-
-
 
 
 def build() -> Study:

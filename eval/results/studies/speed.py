@@ -199,8 +199,6 @@ def _block(path: str) -> str:
         return "```\n" + f.read().rstrip() + "\n```\n"
 
 
-
-
 def build() -> Study:
     parts = []
     for name, title, command, *note in SECTIONS:
