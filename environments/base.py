@@ -21,7 +21,7 @@ _ZERO, _ONE = np.float32(0.0), np.float32(1.0)
 
 
 class NonFiniteStep(ValueError):
-    """A task returned a NaN or infinite reward or observation; the message names which and when."""
+    """A task returned a NaN or infinite reward or observation, or one of another size: the message says which."""
 
 
 def _check_finite(name: str, what: str, value, episode_step: int) -> None:
@@ -29,6 +29,15 @@ def _check_finite(name: str, what: str, value, episode_step: int) -> None:
     if not np.isfinite(value).all():
         shown = value if np.ndim(value) == 0 else f"{int(np.sum(~np.isfinite(value)))} non-finite entries"
         raise NonFiniteStep(f"{name} returned a non-finite {what} ({shown}) at step {episode_step} of its episode")
+
+
+def _check_shape(name: str, obs: np.ndarray, size: int, episode_step: int) -> None:
+    # At the same door: a task whose observation changes size would fail deep inside the replay instead.
+    if obs.shape != (size,):
+        raise NonFiniteStep(
+            f"{name} returned an observation of shape {obs.shape} at step {episode_step} of its episode, where its "
+            f"spec says ({size},): a task's observation keeps one size"
+        )
 
 
 class TaskEnvironment(dm_env.Environment, abc.ABC):
@@ -58,6 +67,7 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         self._action_scale = (high - low) / 2.0
         self._action_offset = (high + low) / 2.0
         self._unit_bounds = bool(np.all(low == -1.0) and np.all(high == 1.0))
+        self._observation_size = observation_size
         self._obs_spec = specs.Array((observation_size,), np.float32, "observation")
         self._act_spec = specs.BoundedArray(low.shape, np.float32, -1.0, 1.0, "action")
         self._reward_spec = specs.Array((), np.float32, "reward")
@@ -160,6 +170,7 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         self._episode_steps = 0
         obs = self._reset_task()
         _check_finite(self.name, "observation", obs, 0)
+        _check_shape(self.name, obs, self._observation_size, 0)
         return dm_env.restart(obs)
 
     def step(self, action) -> dm_env.TimeStep:
@@ -179,6 +190,7 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
         reward = np.float32(reward)
         _check_finite(self.name, "reward", reward, self._episode_steps)
         _check_finite(self.name, "observation", obs, self._episode_steps)
+        _check_shape(self.name, obs, self._observation_size, self._episode_steps)
         if terminated:
             self._needs_reset = True
             return dm_env.TimeStep(_LAST, reward, _ZERO, obs)

@@ -35,7 +35,7 @@ def main(argv):
         print(f"error: {error}", file=sys.stderr)
         return 2
     if summary["interrupted"]:  # It said where it stopped; a scheduler must not read this as finished.
-        return 130 if summary["stopped_by"] == "SIGINT" else 143
+        return {"SIGINT": 130, "SIGHUP": 129}.get(summary["stopped_by"], 143)  # 128 + the signal's number.
     returns = [significant(row["eval_return_mean"]) for row in summary["last_eval"]]
     if returns:
         print(f"Done: {summary['steps']} steps; last eval return {', '.join(returns)}; {summary['workdir']}")

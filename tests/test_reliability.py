@@ -189,7 +189,8 @@ def test_a_checkpoint_of_another_format_is_refused_in_one_line(smoke_ckpt, tmp_p
 
 def test_a_checkpoint_of_format_2_from_before_the_field_still_loads(smoke_ckpt):
     state = torch.load(os.path.join(smoke_ckpt, "checkpoints", "latest"), weights_only=True)
-    del state["format"], state[checkpoints.CHECKSUMS]  # Written before either field existed.
+    del state["format"], state[checkpoints.CHECKSUMS]  # Written before the format field existed: told by its layout.
+    state[checkpoints.CHECKSUMS] = checkpoints.checksums(state)  # (One without checksums is refused: round 4.)
     path = os.path.join(os.path.dirname(smoke_ckpt), "unversioned.pt")
     torch.save(state, path)
     assert checkpoints.load(path)["seed_index"] == 0

@@ -66,17 +66,6 @@ def test_a_flipped_bit_in_a_stored_tensor_is_refused_naming_the_file_and_the_pre
     assert rendered.returncode != 0 and len(err) == 1 and "is damaged" in err[0], rendered.stderr
 
 
-def test_a_checkpoint_written_before_checksums_still_loads(tmp_path):
-    import torch
-
-    train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200))
-    (path,) = checkpoints.list_checkpoints(str(tmp_path / "run" / "checkpoints"))
-    state = torch.load(path, weights_only=True)
-    del state[checkpoints.CHECKSUMS]
-    torch.save(state, path)
-    assert checkpoints.load(path)["config"]
-
-
 # --- Seeds counted once -------------------------------------------------------------------------
 
 
@@ -254,7 +243,8 @@ def test_metrics_deleted_under_a_run_stop_it_with_one_line(tmp_path):
 
 
 def test_a_group_too_large_for_the_machines_memory_is_refused_before_it_allocates(tmp_path):
-    with pytest.raises(ConfigError, match=r"num_seeds=1000 with agent.replay_size=1000000 needs about [\d.]+ GiB"):
+    fits = r"num_seeds=1000 needs about [\d.]+ GiB \([\d.]+ GiB of replay .* agent.replay_size=1000000"
+    with pytest.raises(ConfigError, match=fits):
         train(smoke_config(tmp_path, num_steps=1_000_000, num_seeds=1000, **{"agent.replay_size": 1_000_000}))
 
 

@@ -3,6 +3,7 @@ what its numbers are where they could mislead."""
 
 import json
 
+import numpy as np
 import pytest
 
 from eval import table
@@ -72,3 +73,201 @@ def test_a_small_difference_keeps_a_decimal(tmp_path):
 
     assert Verdict(0.6, -26.5, 28.3, 83.1).shown() == "+0.6 [-26.5, +28.3]"
     assert Verdict(-33.3, -116.8, 64.6, 30.2).shown() == "-33 [-117, +65]"
+
+
+# --- Checksums that cannot be switched off; checkpoints from the run's own folder only -------------------------
+
+RUN = "launch/run.py"
+
+
+def _checkpointed(tmp_path, steps=400):
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    train(smoke_config(tmp_path, num_steps=steps, checkpoint_every=200, eval_every=200))
+    return tmp_path / "run"
+
+
+def _cli(*args):
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return subprocess.run([sys.executable, *args], cwd=root, capture_output=True, text=True, timeout=300)
+
+
+def test_a_damaged_weight_with_its_checksums_key_renamed_is_refused(tmp_path):
+    """The round's attack: one bit in a tensor, and `checksums` renamed `checksumr`, so that no check would run."""
+    import torch
+
+    from launch.training import checkpoints
+
+    run = _checkpointed(tmp_path)
+    older, newest = checkpoints.list_checkpoints(str(run / "checkpoints"))
+    state = torch.load(newest, weights_only=True)
+    state["checksumr"] = state.pop(checkpoints.CHECKSUMS)
+    weight = next(v for v in state["agent"]["learner"]["policy"].values() if isinstance(v, torch.Tensor))
+    weight.view(-1).view(torch.int32)[0] ^= 1 << 3  # One flipped bit: still a finite weight.
+    torch.save(state, newest)
+    with pytest.raises(checkpoints.CheckpointError) as caught:
+        checkpoints.load(newest)
+    message = str(caught.value)
+    assert "is damaged: its 'checksums' entry, which is missing or unreadable" in message, message
+    assert f"The previous complete checkpoint is {older}" in message
+    resumed = _cli(RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=600")
+    err = [line for line in resumed.stderr.splitlines() if line.strip()]
+    assert resumed.returncode != 0 and len(err) == 1 and "is damaged" in err[0], resumed.stderr
+
+
+@pytest.mark.parametrize("how", ["absolute", "relative"])
+def test_latest_pointing_outside_the_runs_own_checkpoints_is_refused(tmp_path, how):
+    import os
+
+    from launch.training import checkpoints
+
+    other = _checkpointed(tmp_path / "other", steps=600)
+    run = _checkpointed(tmp_path / "mine", steps=400)
+    foreign = checkpoints.list_checkpoints(str(other / "checkpoints"))[-1]
+    target = foreign if how == "absolute" else os.path.relpath(foreign, run / "checkpoints")
+    latest = run / "checkpoints" / checkpoints.LATEST
+    latest.unlink()
+    latest.symlink_to(target)
+    resumed = _cli(RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=800")
+    err = [line for line in resumed.stderr.splitlines() if line.strip()]
+    assert resumed.returncode != 0 and len(err) == 1, resumed.stderr
+    assert f"points at {target}, which is not a checkpoint of" in err[0] and "resumes only from its own" in err[0]
+    assert "ckpt-400.pt" in err[0]  # The fix names the run's own newest.
+
+
+def test_latest_as_a_folder_names_the_checkpoints_that_exist(tmp_path):
+    from launch.training import checkpoints
+
+    run = _checkpointed(tmp_path)
+    latest = run / "checkpoints" / checkpoints.LATEST
+    latest.unlink()
+    latest.mkdir()
+    with pytest.raises(
+        checkpoints.CheckpointError,
+        match="is a folder, not a link to a checkpoint: remove .* to resume from the newest, .*ckpt-400.pt",
+    ):
+        checkpoints.load(str(run))
+
+
+# --- train.py's own modules: the memory estimate, the door, the history, the signals ----------------------------
+
+
+def test_a_huge_num_seeds_is_refused_before_its_environments_are_built(tmp_path):
+    """A small replay fits; 100,000 seeds' environments and networks do not: counted from the first seed."""
+    import time
+
+    from launch.training.resolve import ConfigError
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    start = time.perf_counter()
+    with pytest.raises(ConfigError, match=r"num_seeds=100000 needs about [\d.]+ GiB .* MiB a seed for its two env"):
+        train(smoke_config(tmp_path, num_steps=1000, num_seeds=100_000, **{"agent.replay_size": 1000}))
+    assert time.perf_counter() - start < 60  # One seed's environments built, not 100,000.
+
+
+def _patched_step(monkeypatch, bad, after: int):
+    """The DMC training task's step returns `bad(obs, reward)` from its `after`-th call on."""
+    from environments.dmc import DMCEnvironment
+
+    original, calls, training = DMCEnvironment._step_task, [0], []
+
+    def step(self, action):
+        obs, reward, terminated, truncated = original(self, action)
+        training[:] = training or [self]  # The training environment steps first; evaluation's are not counted.
+        calls[0] += self is training[0]
+        if self is training[0] and calls[0] >= after:
+            obs, reward = bad(obs, reward)
+        return obs, reward, terminated, truncated
+
+    monkeypatch.setattr(DMCEnvironment, "_step_task", step)
+
+
+@pytest.mark.parametrize(
+    "bad, after, said",
+    [
+        (lambda o, r: (o, float("nan")), 50, "there is no earlier checkpoint to keep"),
+        (lambda o, r: (o, float("nan")), 250, "the last good one, .*ckpt-200.pt, is kept"),
+        (lambda o, r: (np.concatenate([o, o[:1]]), r), 50, r"observation of shape \(6,\) .* spec says \(5,\)"),
+    ],
+)
+def test_a_bad_step_at_the_door_says_whether_a_checkpoint_is_kept(tmp_path, monkeypatch, bad, after, said):
+    from launch.training.guard import NonFiniteError
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    _patched_step(monkeypatch, bad, after)
+    with pytest.raises(NonFiniteError, match=said):
+        train(smoke_config(tmp_path, num_steps=400, checkpoint_every=200, eval_every=200))
+
+
+@pytest.mark.parametrize(
+    "damage, said",
+    [
+        (
+            lambda m: __import__("shutil").rmtree(m),
+            ["eval.csv has no rows for steps 200 to 400", "train.csv has no rows"],
+        ),
+        (lambda m: (m / "train.csv").write_text(""), ["train.csv has no rows, though the checkpoint is at step 400"]),
+    ],
+)
+def test_history_lost_between_runs_is_said_on_resume(tmp_path, capsys, damage, said):
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    run = _checkpointed(tmp_path)
+    damage(run / "metrics")
+    capsys.readouterr()
+    train(smoke_config(tmp_path, num_steps=600, checkpoint_every=200, eval_every=200))
+    out = capsys.readouterr().out
+    for line in said:
+        assert line in out, out
+
+
+def test_a_metrics_file_with_a_foreign_header_is_refused_not_merged(tmp_path):
+    from launch.loggers.csv import ForeignMetricsFile
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    run = _checkpointed(tmp_path)
+    (run / "metrics" / "eval.csv").write_text("garbage;header\n1;2\n")
+    with pytest.raises(ForeignMetricsFile, match="does not begin with a metrics header .* move it aside"):
+        train(smoke_config(tmp_path, num_steps=600, checkpoint_every=200, eval_every=200))
+    assert (run / "metrics" / "eval.csv").read_text() == "garbage;header\n1;2\n"  # Nothing merged into it.
+
+
+def test_a_checkpoints_path_that_is_a_file_is_refused_at_the_start(tmp_path):
+    from launch.training.resolve import ConfigError
+    from launch.training.train import train
+    from tests.fakes import smoke_config
+
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "checkpoints").write_text("not a folder")
+    with pytest.raises(ConfigError, match="checkpoints is a file, not a folder"):
+        train(smoke_config(tmp_path, num_steps=400))
+
+
+def test_sighup_stops_a_run_with_a_checkpoint(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    run = tmp_path / "run"
+    args = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=100000"]
+    proc = subprocess.Popen(args, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (run / "metrics" / "train.csv").exists() and time.time() < deadline:
+        time.sleep(0.5)
+    time.sleep(2)
+    proc.send_signal(signal.SIGHUP)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 129, err  # 128 + SIGHUP's 1: stopped, not finished.
+    assert "Stopped by SIGHUP" in out and list((run / "checkpoints").glob("ckpt-*.pt")), out

@@ -11,10 +11,18 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from launch.loggers.base import STREAMS, LogContext, Logger, plain
+
+
+class ForeignMetricsFile(ValueError):
+    """A metrics file whose header is not one this logger wrote: appending would merge garbage into the history."""
+
+
+_COLUMN = re.compile(r"^[A-Za-z_][A-Za-z0-9_./-]*$")  # What a column this project writes is named like.
 
 
 def _format(value: Any) -> str:
@@ -85,6 +93,11 @@ class CSVLogger:
         rows: list[dict[str, str]] = []
         if resume_step is not None and os.path.exists(path):
             self._columns, rows = read_rows(path, warn)
+            if self._columns and (self._columns[0] != "step" or not all(_COLUMN.match(c) for c in self._columns)):
+                raise ForeignMetricsFile(
+                    f"{path} does not begin with a metrics header (step, ...) but {','.join(self._columns)[:80]!r}: "
+                    "it is not this run's file, so nothing is appended to it; move it aside and rerun to resume."
+                )
             rows = [r for r in rows if int(float(r["step"])) <= resume_step]
         self._rewrite(rows)
 

@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from launch.loggers.base import STREAMS, LogContext, Logger
+from launch.loggers.csv import ForeignMetricsFile
 from launch.loggers.dispatcher import Dispatcher
 
 LOGGERS: dict[str, str] = {
@@ -128,6 +129,8 @@ class RunLoggers:
                 cls = logger_class(name)
                 try:
                     logger = cls(context)
+                except ForeignMetricsFile:
+                    raise  # Its own line names the file and the fix; "drop the logger" would lose the run's history.
                 except Exception as error:  # noqa: BLE001 - a logger's own refusal, whatever it raises: one line.
                     reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
                     raise LoggerError(

@@ -30,7 +30,7 @@ LATEST = "latest"
 # The layout of what a checkpoint holds. 2: networks with a leading seed axis, and the loop's and
 # evaluation environments' states one per seed (the seed-axis change); 1: everything before it.
 FORMAT = 2
-CHECKSUMS = "checksums"  # Per-entry CRC-32s, written with the state and checked on every load.
+CHECKSUMS = "checksums"  # Per-entry CRC-32s, written with the state and required and checked on every load.
 
 
 class CheckpointError(ValueError):
@@ -155,8 +155,8 @@ def resolve(path: str) -> str:
                 f"{path} holds no run: expected a checkpoint file, a checkpoints/ folder or a workdir."
             )
         latest = os.path.join(directory, LATEST)
-        if os.path.exists(latest):
-            return _followed(latest)
+        if os.path.lexists(latest):
+            return _own_latest(directory, latest)
         found = list_checkpoints(directory)
         if not found:
             raise CheckpointError(f"{directory} holds no checkpoint (ckpt-<step>.pt).")
@@ -166,6 +166,27 @@ def resolve(path: str) -> str:
     if not stat.S_ISREG(os.stat(path).st_mode):
         raise CheckpointError(f"Checkpoint {path} is not a regular file: give a checkpoint file or a run's workdir.")
     return _followed(path)
+
+
+def _own_latest(directory: str, latest: str) -> str:
+    """The checkpoint `latest` names, which must be a link to a `ckpt-<step>.pt` file of `directory` itself: a run
+    resumes from its own checkpoints only (one of another workdir's would leave a silent gap in its logs)."""
+    newest = list_checkpoints(directory)
+    fix = f"remove {latest} to resume from the newest, {newest[-1]}" if newest else f"remove {latest}"
+    if not os.path.islink(latest):
+        kind = "a folder" if os.path.isdir(latest) else "a plain file"
+        raise CheckpointError(f"{latest} is {kind}, not a link to a checkpoint: {fix}.")
+    target = os.readlink(latest)
+    if os.path.basename(target) != target or not _NAME.match(target):
+        raise CheckpointError(
+            f"{latest} points at {target}, which is not a checkpoint of {directory} itself (ckpt-<step>.pt beside "
+            f"it); a run resumes only from its own checkpoints: {fix}."
+        )
+    if not os.path.isfile(os.path.join(directory, target)):  # Deleted (as a corrupt one's message says): the newest.
+        if not newest:
+            raise CheckpointError(f"{directory} holds no checkpoint (ckpt-<step>.pt); {latest} points at {target}.")
+        return newest[-1]
+    return os.path.join(directory, target)
 
 
 def _followed(path: str) -> str:
@@ -216,8 +237,9 @@ def load(path: str, map_location="cpu", mmap: bool = False) -> dict[str, Any]:
     damaged = _first_damaged(state)
     if damaged is not None:
         raise CheckpointError(
-            f"Checkpoint {path} is damaged: {damaged} does not match the checksum written with it (a flipped "
-            f"bit on disk or in a copy).{_offer(path)}"
+            f"Checkpoint {path} is damaged: {damaged}"
+            + ("" if "missing" in damaged else " does not match the checksum written with it")
+            + f" (a flipped bit on disk or in a copy).{_offer(path)}"
         )
     # Format 2 written before the field existed is told apart by its evaluation environments' states, one per seed.
     version = state.get("format", 2 if isinstance(state.get("eval_env_rng"), list) else 1)
@@ -263,10 +285,12 @@ def checksums(state: dict[str, Any]) -> dict[str, int]:
 
 
 def _first_damaged(state: dict[str, Any]) -> str | None:
-    """The first entry of a loaded `state` whose checksum differs (None: all match, or none was written)."""
+    """The first entry of a loaded `state` whose checksum differs, or that the checksums are missing or unreadable
+    (None: all match). A checkpoint of this format is always written with them, so none is never taken for fine:
+    no single damaged field can switch the check off."""
     written = state.get(CHECKSUMS)
-    if not isinstance(written, dict):
-        return None  # Written before checksums were.
+    if not isinstance(written, dict) or not all(isinstance(v, int) for v in written.values()):
+        return f"its {CHECKSUMS!r} entry, which is missing or unreadable"
     found = checksums(state)
     for where in sorted(set(written) | set(found)):
         if written.get(where) != found.get(where):
@@ -275,7 +299,8 @@ def _first_damaged(state: dict[str, Any]) -> str | None:
 
 
 def _offer(path: str) -> str:
-    earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and step_of(p) < step_of(path)]
+    step = step_of(path)
+    earlier = [p for p in list_checkpoints(os.path.dirname(path)) if p != path and (step < 0 or step_of(p) < step)]
     if earlier:
         return f" The previous complete checkpoint is {earlier[-1]}: delete {path} to resume from it."
     return " There is no earlier checkpoint in that folder."

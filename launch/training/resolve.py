@@ -310,3 +310,21 @@ def _check(condition: bool, field: str, requirement: str, value) -> None:
     if not condition:
         shown = value if not isinstance(value, float) or math.isfinite(value) else str(value)
         raise ConfigError(f"{field} must be {requirement}, got {shown!r} (--config.{field}=...).")
+
+
+def warnings(cfg: dict[str, Any], fresh: bool) -> list[str]:
+    """What a run should hear before it trains: all-random actions (a fresh run only), more threads than cores."""
+    said = []
+    if fresh and cfg["start_steps"] >= cfg["num_steps"]:
+        said.append(
+            f"warning: start_steps ({cfg['start_steps']}) >= num_steps ({cfg['num_steps']}): every action of "
+            "this run is random and its policy never acts in training; for a short trial lower "
+            "--config.start_steps, and --config.eval_episodes (README: a first short run)."
+        )
+    cores = os.cpu_count() or 1
+    if cfg["threads"] > cores:
+        said.append(
+            f"warning: threads={cfg['threads']} is more than this machine's {cores} CPU cores: the threads share "
+            f"them and the run is many times slower; use --config.threads={cores} or fewer (0 keeps torch's default)."
+        )
+    return said

@@ -12,9 +12,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
-import signal
-import sys
-import threading
 from typing import Any
 
 import torch
@@ -26,12 +23,15 @@ from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
 from launch.loggers import LogContext, RunLoggers
+from launch.loggers.csv import ForeignMetricsFile
 from launch.loggers.run_loggers import LoggerError
 from launch.loggers.terminal import Progress, TerminalLogger
-from launch.training import checkpoints, resolve
+from launch.training import checkpoints, history, memory, resolve
+from launch.training.door import at_the_door
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError
 from launch.training.run_state import Clock, RunState, Schedule
+from launch.training.signals import stop_on_signals
 from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
@@ -45,7 +45,15 @@ class WorkdirVanished(RuntimeError):
 
 
 # What a user can get wrong: each is reported as one `error:` line.
-USER_ERRORS = (ConfigError, checkpoints.CheckpointError, WorkdirLocked, NonFiniteError, WorkdirVanished, LoggerError)
+USER_ERRORS = (
+    ConfigError,
+    checkpoints.CheckpointError,
+    WorkdirLocked,
+    NonFiniteError,
+    WorkdirVanished,
+    LoggerError,
+    ForeignMetricsFile,
+)
 
 
 @dataclasses.dataclass
@@ -91,6 +99,11 @@ def setup(config) -> Run:
         raise ConfigError(f"workdir {workdir} cannot be written ({error.strerror}).") from None
     try:
         ckpt_dir = checkpoints.checkpoint_dir(workdir)
+        if os.path.lexists(ckpt_dir) and not os.path.isdir(ckpt_dir):  # Else found only at the first checkpoint.
+            raise ConfigError(
+                f"{ckpt_dir} is a file, not a folder, so no checkpoint could be written there: move it aside "
+                "(or choose another --config.workdir)."
+            )
         checkpoints.remove_stale(ckpt_dir)
         with contextlib.suppress(FileNotFoundError):
             os.remove(os.path.join(workdir, STOP_FILE))  # A stop request of an earlier run.
@@ -102,13 +115,8 @@ def setup(config) -> Run:
         previous = saved if saved is not None else (checkpoints.saved_config(latest) if latest else None)
         if previous is not None:  # Unset agent fields keep the run's own values (a default may have changed).
             cfg = resolve.resolve_config({**_as_dict(config), "workdir": workdir}, saved=previous)
-        if saved is None and cfg["start_steps"] >= cfg["num_steps"]:
-            print(
-                f"warning: start_steps ({cfg['start_steps']}) >= num_steps ({cfg['num_steps']}): every action of "
-                "this run is random and its policy never acts in training; for a short trial lower "
-                "--config.start_steps, and --config.eval_episodes (README: a first short run).",
-                flush=True,
-            )
+        for line in resolve.warnings(cfg, fresh=saved is None):
+            print(line, flush=True)
         if saved is not None:
             resolve.check_same_run(saved, cfg, workdir)
         if latest is not None:
@@ -137,19 +145,13 @@ def setup(config) -> Run:
             kwargs = {"action_repeat": cfg["action_repeat"], "time_limit": cfg["time_limit"]}
             for seed in cfg["seeds"]:
                 envs.append(environments.make(cfg["env"], seed=seed, **kwargs))
-                if len(envs) == 1:  # Its sizes tell whether the group fits, before the rest are built.
-                    _check_memory(cfg, envs[0])
+                before = memory.resident()
                 eval_envs.append(environments.make(cfg["env"], seed=seed + EVAL_SEED_OFFSET, **kwargs))
+                if len(envs) == 1:  # The first seed's sizes and cost tell whether the run fits, before the rest.
+                    memory.check(cfg, envs[0], memory.resident() - before)
         except ValueError as error:
             raise ConfigError(str(error)) from None
         if cfg["threads"] > 0:
-            if cfg["threads"] > (os.cpu_count() or 1):
-                print(
-                    f"warning: threads={cfg['threads']} is more than this machine's {os.cpu_count()} CPU cores: "
-                    "the threads share them and the run is many times slower; use --config.threads="
-                    f"{os.cpu_count()} or fewer (0 keeps torch's default).",
-                    flush=True,
-                )
             torch.set_num_threads(cfg["threads"])
         torch.manual_seed(cfg["seed"])
         try:
@@ -220,6 +222,10 @@ class _Trainer:
         step = self.state.loop.total_steps
         self.progress = Progress(self.cfg["num_steps"], step, self.cfg["progress"])
         resume_step = step if run.resumed_from is not None else None
+        if resume_step is not None and "csv" in self.cfg["loggers"]:  # History lost between runs is said.
+            episode = (self.cfg["time_limit"] or 1000) * self.cfg["action_repeat"]
+            for line in history.gaps(self.cfg, run.seed_workdirs, step, episode):
+                self.progress.write(line)
         # The terminal shows the first seed's rows; every seed's go to its own files.
         self.logs = []
         try:
@@ -243,7 +249,9 @@ class _Trainer:
         self.stop_signal: str | None = None
         # Each seed's latest evaluation row; a resumed run starts from what its eval.csv holds, so a
         # rerun of a finished run (zero steps to go) reports its evaluations, not none.
-        self.last_eval: list[dict[str, Any]] = _saved_evaluations(run.seed_workdirs) if resume_step is not None else []
+        self.last_eval: list[dict[str, Any]] = (
+            history.saved_evaluations(run.seed_workdirs) if resume_step is not None else []
+        )
         self.checkpoint: str | None = run.resumed_from
         self.saved_step = step if run.resumed_from is not None else None
 
@@ -258,7 +266,8 @@ class _Trainer:
                 f"Resumed {self.run.workdir} from {self.run.resumed_from} at step {state.loop.total_steps}."
             )
         try:
-            with _stop_on_signals(self._on_signal), _at_the_door("training", lambda: state.loop.total_steps):
+            steps, saved = lambda: state.loop.total_steps, lambda: self.checkpoint
+            with stop_on_signals(self._on_signal), at_the_door("training", steps, saved):
                 step = state.loop.total_steps
                 due = self.run.resumed_from is not None and 0 < step < cfg["num_steps"]
                 if due and state.schedule.next_eval <= step:
@@ -334,7 +343,7 @@ class _Trainer:
     def _evaluate(self, step: int) -> None:
         envs = self.state.eval_envs
         before = [env.rng_state() for env in envs]
-        with _at_the_door("evaluation", lambda: step):
+        with at_the_door("evaluation", lambda: step, lambda: self.checkpoint):
             stop = lambda: self.stop_signal is not None  # noqa: E731
             returns = agents.evaluate(envs, self.run.evaluator, self.cfg["eval_episodes"], should_stop=stop)
         if returns is None:  # Stopped: undone, so the checkpoint holds the state before it, and a resume redoes it.
@@ -343,7 +352,7 @@ class _Trainer:
             return
         self._check_workdirs()
         wall_time = self.state.clock.elapsed()
-        self.last_eval = [evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
+        self.last_eval = [history.evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
         for logs, row in zip(self.logs, self.last_eval):
             logs["eval"].write(row)
         self.state.schedule.next_eval = Schedule.after(step, self.cfg["eval_every"])
@@ -384,87 +393,3 @@ class _Trainer:
                 self.progress.write(f"warning: the video at step {step} failed ({error}); training goes on.")
                 continue
             self.logs[k].write_video(path, step)
-
-
-def _available_memory() -> int | None:
-    """Bytes the kernel says a new process could still take (MemAvailable), or None where it does not say."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
-
-
-def _check_memory(cfg: dict[str, Any], env) -> None:
-    """Refuses a group whose replay would not fit in this machine's memory, before any of it is allocated.
-
-    Without this a large `num_seeds` (or `agent.replay_size`) trains until the kernel's OOM killer
-    takes the process, and whatever else was running beside it.
-    """
-    from agents.replay import ReplayBuffer
-
-    filled = cfg["num_steps"] + cfg["num_steps"] // 2 + 2  # Slots a run fills: its steps and episodes' last ones.
-    sizes = (env.observation_spec().shape[0], env.action_spec().shape[0])
-    need = ReplayBuffer.bytes_for(cfg["agent"]["replay_size"], *sizes, cfg["num_seeds"], filled=filled)
-    free = _available_memory()
-    if free is not None and need > 0.9 * free:
-        raise ConfigError(
-            f"num_seeds={cfg['num_seeds']} with agent.replay_size={cfg['agent']['replay_size']} needs about "
-            f"{need / 2**30:.1f} GiB of replay for {cfg['num_steps']} steps, more than the {free / 2**30:.1f} GiB "
-            "this machine has free: train fewer seeds per process (or lower agent.replay_size)."
-        )
-
-
-def _saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:
-    """Each seed's last row of `metrics/eval.csv`, as numbers; empty unless every seed has one."""
-    from launch.loggers import read_rows
-
-    rows = []
-    for where in seed_workdirs:
-        path = os.path.join(where, "metrics", "eval.csv")
-        found = read_rows(path)[1] if os.path.exists(path) else []
-        if not found:
-            return []
-        rows.append({k: int(float(v)) if k in ("step", "eval_episodes") else float(v) for k, v in found[-1].items()})
-    return rows
-
-
-def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:
-    """The `eval` stream's row for the returns of one evaluation."""
-    return {
-        "step": step,
-        "eval_return_mean": float(returns.mean()),
-        "eval_return_std": float(returns.std()),
-        "eval_episodes": len(returns),
-        "wall_time": wall_time,
-    }
-
-
-@contextlib.contextmanager
-def _at_the_door(role: str, step):
-    """A non-finite reward or observation from an environment stops the run as a `NonFiniteError` naming it."""
-    try:
-        yield
-    except environments.NonFiniteStep as error:
-        raise NonFiniteError(
-            f"the {role} environment: {error}, at training step {step()}. The run stops without a checkpoint of "
-            "this state; the last good one is kept. Check the task's reward and observation code."
-        ) from None
-
-
-@contextlib.contextmanager
-def _stop_on_signals(on_signal):
-    """SIGINT and SIGTERM ask the run to stop at the next step (and checkpoint)."""
-    if sys.platform == "win32" or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    handler = lambda signum, _frame: on_signal(signal.Signals(signum).name)
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)

@@ -1,0 +1,67 @@
+"""What a resumed run finds of its own history: each seed's saved evaluations, and the rows lost between runs.
+
+A checkpoint at step S promises an evaluation row at every `eval_every` up to S and training rows up to
+about S; a `metrics/` deleted or emptied since would otherwise resume silently with a gap. The gap is
+said in one line per file, naming the rows that are missing; the run goes on (the weights are whole).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from launch.loggers import read_rows
+
+
+def _rows(path: str) -> list[dict[str, str]]:
+    return read_rows(path)[1] if os.path.exists(path) else []
+
+
+def saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:
+    """Each seed's last row of `metrics/eval.csv`, as numbers; empty unless every seed has one."""
+    rows = []
+    for where in seed_workdirs:
+        found = _rows(os.path.join(where, "metrics", "eval.csv"))
+        if not found:
+            return []
+        rows.append({k: int(float(v)) if k in ("step", "eval_episodes") else float(v) for k, v in found[-1].items()})
+    return rows
+
+
+def gaps(cfg: dict[str, Any], seed_workdirs: list[str], step: int, episode: int) -> list[str]:
+    """One line per metrics file whose saved rows end before the checkpoint's `step` (`episode`: the longest an
+    episode runs, in steps), naming the rows that are missing."""
+    said = []
+    every = cfg["eval_every"]
+    for where in seed_workdirs:
+        path = os.path.join(where, "metrics", "eval.csv")
+        have = {int(float(r["step"])) for r in _rows(path)}
+        due = [s for s in range(every, step + 1, every) if s not in have] if every else []
+        if due:
+            which = f"step {due[0]}" if len(due) == 1 else f"steps {due[0]} to {due[-1]} ({len(due)} evaluations)"
+            said.append(
+                f"warning: {path} has no rows for {which}, though the checkpoint is at step {step}: that history "
+                "was lost (deleted or emptied since); training goes on and writes its rows from here."
+            )
+        path = os.path.join(where, "metrics", "train.csv")
+        rows = _rows(path)
+        last = int(float(rows[-1]["step"])) if rows else 0
+        if step - last > episode:
+            since = f"ends at step {last}" if rows else "has no rows"
+            said.append(
+                f"warning: {path} {since}, though the checkpoint is at step {step}: the training rows of steps "
+                f"{last + 1} to {step} were lost (deleted or emptied since); training goes on and writes its rows "
+                "from here."
+            )
+    return said
+
+
+def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:
+    """The `eval` stream's row for the returns of one evaluation."""
+    return {
+        "step": step,
+        "eval_return_mean": float(returns.mean()),
+        "eval_return_std": float(returns.std()),
+        "eval_episodes": len(returns),
+        "wall_time": wall_time,
+    }
