@@ -86,7 +86,7 @@ def main(argv) -> int:
     except OSError as error:
         return _fail(f"--dir {directory} cannot be written ({error.strerror or error}): choose another --dir.")
     try:
-        return _sweep(cells, directory)
+        return _sweep(cells, directory, lock)
     finally:
         lock.release()
 
@@ -104,7 +104,7 @@ def _status(directory: str) -> int:
     return 0
 
 
-def _sweep(cells, directory: str) -> int:
+def _sweep(cells, directory: str, lock=None) -> int:
     from launch.sweeping import grid
 
     todo = [c for c in cells if grid.finished(c) is None]
@@ -134,7 +134,7 @@ def _sweep(cells, directory: str) -> int:
         return _fail(f"cannot start Ray: {reason} Nothing was run; rerun when the machine is less loaded.")
     signal.signal(signal.SIGTERM, _interrupt)
     try:
-        return _run(ray, todo, threads, len(cells) - len(todo), len(cells))
+        return _run(ray, todo, threads, len(cells) - len(todo), len(cells), lock)
     finally:
         session.__exit__(None, None, None)
 
@@ -174,7 +174,10 @@ class _Cluster:
     def __enter__(self):
         import ray
 
-        ray.init(address=self._address, **self._kwargs)
+        from launch.sweeping.local_ray import in_project_root
+
+        with in_project_root():  # Ray hands the driver's working directory to every worker's import path.
+            ray.init(address=self._address, **self._kwargs)
         return ray
 
     def __exit__(self, *exc) -> None:
@@ -198,10 +201,14 @@ def _probe(address: str, timeout: float = 5.0) -> None:
         raise ConnectionError(f"{host}:{port} does not answer ({error.strerror or error})") from None
 
 
-def _run(ray, todo, threads: int, done: int, total: int) -> int:
+LOCK_EVERY = 10.0  # Seconds between the driver's looks at its sweep.lock while it waits for cells.
+
+
+def _run(ray, todo, threads: int, done: int, total: int, lock=None) -> int:
     from launch.loggers.terminal import significant
     from launch.sweeping.cell import run_cell
     from launch.training.train import STOP_FILE
+    from launch.training.workdir_lock import WorkdirLocked
 
     task = ray.remote(run_cell).options(
         num_cpus=threads, num_gpus=_GPUS.value, max_retries=_RETRIES.value, retry_exceptions=True
@@ -216,7 +223,11 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
             while pending and len(running) < limit:
                 cell = pending.pop(0)
                 running[task.remote(cell.config, os.getcwd())] = cell
-            ready, _ = ray.wait(list(running), num_returns=1)
+            ready, _ = ray.wait(list(running), num_returns=1, timeout=LOCK_EVERY)
+            if not ready:
+                if lock is not None:
+                    lock.check("drove the sweep")  # Unlinked: a second driver could start every cell again beside these.
+                continue
             cell = running.pop(ready[0])
             done += 1
             elapsed = time.time() - start
@@ -238,6 +249,10 @@ def _run(ray, todo, threads: int, done: int, total: int) -> int:
                 continue
             shown = ", ".join(significant(row["eval_return_mean"]) for row in record["last_eval"]) or "-"
             print(f"done {cell.name}: eval return {shown}, {record['seconds']:.0f} s {where}", flush=True)
+    except WorkdirLocked as error:
+        print(f"error: {error} Stopping {len(running)} running cell(s) with a checkpoint.", flush=True)
+        _stop(ray, running, STOP_FILE)
+        return 2
     except KeyboardInterrupt:
         print(f"Stopping {len(running)} running cell(s) with a checkpoint...", flush=True)
         try:

@@ -271,3 +271,95 @@ def test_sighup_stops_a_run_with_a_checkpoint(tmp_path):
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 129, err  # 128 + SIGHUP's 1: stopped, not finished.
     assert "Stopped by SIGHUP" in out and list((run / "checkpoints").glob("ckpt-*.pt")), out
+
+
+# --- Locks that hold when their file is unlinked; sweep workers that import only the project; a private Ray --------
+
+
+def _started(args, cwd, until, timeout=180):
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + timeout
+    while not until() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+    return proc
+
+
+def test_a_run_whose_lock_file_is_unlinked_stops_in_one_line(tmp_path):
+    import os
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    run = tmp_path / "run"
+    args = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=100000"]
+    proc = _started(args, root, lambda: (run / "metrics" / "train.csv").exists())
+    (run / ".lock").unlink()
+    out, err = proc.communicate(timeout=120)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, err
+    assert ".lock was removed or replaced while this process trained" in lines[0]
+
+
+def _planted(tmp_path):
+    """A `dm_control` package in a folder, which writes a mark if anything imports it."""
+    package = tmp_path / "cwd" / "dm_control"
+    package.mkdir(parents=True)
+    mark = tmp_path / "imported"
+    (package / "__init__.py").write_text(f"open({str(mark)!r}, 'w').close()\nraise ImportError('planted')\n")
+    return tmp_path / "cwd", mark
+
+
+def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray_stays_private(tmp_path):
+    import glob
+    import os
+    import stat
+    import sys
+    import tempfile
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cwd, mark = _planted(tmp_path)
+    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "sweep-ray-*")) + glob.glob("/tmp/sweep-ray-*"))
+    args = [
+        sys.executable,
+        os.path.join(root, "launch", "sweep.py"),
+        f"--sweep={os.path.join(root, 'sweeps', 'smoke.py')}",
+        "--sweep.envs=('dmc:cartpole-swingup',)",
+        "--sweep.agents=('sac',)",
+        "--sweep.seeds=(0,)",
+        "--dir=out",  # Relative: the cells chdir to the sweep's folder, where the planted package sits.
+    ]
+    found = lambda: set(glob.glob(os.path.join(tempfile.gettempdir(), "sweep-ray-*"))) - before  # noqa: E731
+    proc = _started(args, cwd, lambda: bool(found()) and (cwd / "out" / "dmc_cartpole-swingup").exists())
+    modes = {d: stat.S_IMODE(os.stat(d).st_mode) for d in found() if os.path.isdir(d)}
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out + err
+    assert not mark.exists()  # No cell imported the planted package.
+    assert modes and all(mode == 0o700 for mode in modes.values()), modes  # Ray's own 0777 folders sit inside.
+    assert not (set(found()) & set(modes))  # Removed when the sweep ended.
+
+
+def test_a_sweep_whose_lock_file_is_unlinked_stops_its_cells_in_one_line(tmp_path):
+    import os
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out_dir = tmp_path / "out"
+    args = [
+        sys.executable,
+        "launch/sweep.py",
+        "--sweep=sweeps/smoke.py",
+        "--sweep.envs=('dmc:cartpole-swingup',)",
+        "--sweep.agents=('sac',)",
+        "--sweep.seeds=(0,)",
+        "--sweep.overrides.num_steps=100000",
+        f"--dir={out_dir}",
+    ]
+    cell = out_dir / "dmc_cartpole-swingup" / "sac" / "seed0"
+    proc = _started(args, root, lambda: (cell / "metrics" / "train.csv").exists())
+    (out_dir / "sweep.lock").unlink()
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 2, out + err
+    assert "sweep.lock was removed or replaced while this process drove the sweep" in out
+    assert list((cell / "checkpoints").glob("ckpt-*.pt"))  # Its cell stopped with a checkpoint.

@@ -8,10 +8,11 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import sys
 import time
 from typing import Any
 
-from launch.sweeping.grid import CELL_FILE
+from launch.sweeping.grid import CELL_FILE, ROOT
 from launch.sweeping.machine import machine
 
 
@@ -33,6 +34,9 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
 
     workdir = config["workdir"]
     if cwd is not None and not os.path.isabs(workdir):
+        # The sweep's folder is where its relative workdirs are, never where code is imported from.
+        here = os.path.abspath(cwd)
+        sys.path[:] = [p for p in sys.path if here == ROOT or os.path.abspath(p or os.curdir) != here]
         os.chdir(cwd)
     os.makedirs(workdir, exist_ok=True)
     start = time.time()

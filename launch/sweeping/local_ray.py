@@ -5,9 +5,13 @@ never removed; `~/.ray/auth_token`, the token of its token authentication, writt
 kept; and, when the driver is killed (SIGKILL, the OOM killer), Ray's agents
 (`ray::DashboardAgent`, `ray::RuntimeEnvAgent`) running on with nobody to stop them. Here:
 
-- Ray's files go to a fresh folder of their own (`tempfile.mkdtemp`) in the system's temporary
-  directory (`TMPDIR`; /tmp where its path is too long for Ray's sockets), removed when the
-  sweep ends.
+- Ray's files go to `<private>/ray`, where `<private>` is a fresh folder of the sweep's own
+  (`tempfile.mkdtemp`, mode 0700) in the system's temporary directory (`TMPDIR`; /tmp where its path
+  is too long for Ray's sockets), removed when the sweep ends. Ray widens its own folders to 0777;
+  the private parent keeps every other user out of them for the sweep's whole life.
+- Ray captures the driver's working directory and puts it on every worker's import path: it is
+  started from the project's root, so a module planted in the folder a sweep is started from is
+  never imported by a cell (workers get the project, and the user's PYTHONPATH, only).
 - The token is made for this sweep and handed to Ray's processes in their environment
   (`RAY_AUTH_TOKEN`), never written to disk; a token or mode of the user's own is kept.
 - A watchdog process (`python -m launch.sweeping.ray_watchdog`), in its own session, notes the
@@ -20,6 +24,7 @@ loopback address. Each of them checks the sweep's token.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import secrets
@@ -35,12 +40,24 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 MAX_TEMP_DIR = 107 - 64
 
 
-def _temp_dir() -> str:
-    """A new folder for Ray in the system's temporary directory, or in /tmp where that one's path is too long."""
+def _private_dir() -> str:
+    """A new private folder (0700) in the system's temporary directory, or in /tmp where that one's path is too
+    long for Ray's sockets below `<it>/ray`."""
     parent = tempfile.gettempdir()
-    if len(os.path.join(parent, "sweep-ray-xxxxxxxx")) > MAX_TEMP_DIR and os.path.isdir("/tmp"):
+    if len(os.path.join(parent, "sweep-ray-xxxxxxxx", "ray")) > MAX_TEMP_DIR and os.path.isdir("/tmp"):
         parent = "/tmp"
     return tempfile.mkdtemp(prefix="sweep-ray-", dir=parent)
+
+
+@contextlib.contextmanager
+def in_project_root():
+    """The block runs with the project's root as the working directory, which Ray hands its workers' import path."""
+    here = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        yield
+    finally:
+        os.chdir(here)
 
 
 class LocalRay:
@@ -50,15 +67,17 @@ class LocalRay:
         self._num_cpus = num_cpus
         self._init_kwargs = init_kwargs
         self._watchdog: subprocess.Popen | None = None
-        self.temp_dir: str | None = None
+        self.temp_dir: str | None = None  # Ray's, inside `private_dir`.
+        self.private_dir: str | None = None
         self._made_token = False  # Whether RAY_AUTH_TOKEN is this sweep's own, to be taken back at its end.
 
     def __enter__(self):
         import ray
 
-        self.temp_dir = _temp_dir()
+        self.private_dir = _private_dir()
+        self.temp_dir = os.path.join(self.private_dir, "ray")
         self._watchdog = subprocess.Popen(
-            [sys.executable, "-m", "launch.sweeping.ray_watchdog", str(os.getpid()), self.temp_dir],
+            [sys.executable, "-m", "launch.sweeping.ray_watchdog", str(os.getpid()), self.private_dir],
             stdin=subprocess.PIPE,
             cwd=ROOT,
             start_new_session=True,  # Not stopped with the driver by a Ctrl-C or a kill of its group.
@@ -71,7 +90,10 @@ class LocalRay:
         try:
             # ERROR: Ray's start-up notes (the token authentication it turned on, "Started a local Ray
             # instance") are not the sweep's output.
-            ray.init(num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **self._init_kwargs)
+            with in_project_root():
+                ray.init(
+                    num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **self._init_kwargs
+                )
         except BaseException:
             self.close()
             raise

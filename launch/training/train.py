@@ -358,7 +358,7 @@ class _Trainer:
         self.state.schedule.next_eval = Schedule.after(step, self.cfg["eval_every"])
 
     def _check_workdirs(self) -> None:
-        """Stops the run if its workdir (or a seed's) was deleted under it: its metrics would go nowhere."""
+        """Stops the run if its workdir (or a seed's) was deleted under it, or its lock taken from it."""
         for where in {self.run.workdir, *self.run.seed_workdirs}:
             if not os.path.exists(os.path.join(where, resolve.CONFIG_JSON)):
                 raise WorkdirVanished(
@@ -372,6 +372,7 @@ class _Trainer:
                     f"nowhere, so the run stops at step {self.state.loop.total_steps}, no checkpoint written after it "
                     "went. Put metrics/ back and rerun to resume, or delete the workdir to start over."
                 )
+        self.run.lock.check()  # After the folders: a deleted workdir takes its lock file with it.
 
     def _save(self) -> None:
         step = self.state.loop.total_steps

@@ -2,7 +2,9 @@
 
 `flock` on `<workdir>/.lock`: a second run on a locked workdir is refused with the
 holder's pid, and a SIGKILLed run never blocks its own resume (the kernel drops
-the lock with the process).
+the lock with the process). A lock file unlinked under a holder would let a second
+process lock a new file of the same name: the holder checks (`check`) that the file is
+still the one it holds, and stops if not.
 """
 
 from __future__ import annotations
@@ -49,6 +51,23 @@ class WorkdirLock:
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
         return self
+
+    def check(self, doing: str = "trained") -> None:
+        """Raises `WorkdirLocked` if the lock file is no longer the one this lock holds (deleted or replaced since:
+        a second writer could then take a lock of its own beside this one)."""
+        if self._fd is None:
+            return
+        try:
+            now = os.stat(self.path)
+        except FileNotFoundError:
+            now = None
+        held = os.fstat(self._fd)
+        if now is None or (now.st_ino, now.st_dev) != (held.st_ino, held.st_dev):
+            raise WorkdirLocked(
+                f"{self.path} was removed or replaced while this process {doing}, so another one may be writing in "
+                f"{os.path.dirname(self.path)} beside it: this one stops here. Make sure only one runs there, then "
+                "rerun to resume."
+            )
 
     def release(self) -> None:
         if self._fd is not None:
