@@ -226,7 +226,9 @@ def _run(ray, todo, threads: int, done: int, total: int, lock=None) -> int:
             ready, _ = ray.wait(list(running), num_returns=1, timeout=LOCK_EVERY)
             if not ready:
                 if lock is not None:
-                    lock.check("drove the sweep")  # Unlinked: a second driver could start every cell again beside these.
+                    lock.check(
+                        "drove the sweep"
+                    )  # Unlinked: a second driver could start every cell again beside these.
                 continue
             cell = running.pop(ready[0])
             done += 1
