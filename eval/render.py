@@ -117,16 +117,21 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
         return 2
     print(f"Rendering with MUJOCO_GL={backend}", flush=True)
-    episodes = video.record(
-        env,
-        actor,
-        out,
-        episodes=args.episodes,
-        height=args.height,
-        width=args.width,
-        camera=camera,
-        max_steps=args.max_steps,
-    )
+    try:
+        episodes = video.record(
+            env,
+            actor,
+            out,
+            episodes=args.episodes,
+            height=args.height,
+            width=args.width,
+            camera=camera,
+            max_steps=args.max_steps,
+        )
+    except KeyboardInterrupt:
+        print(f"Interrupted: no video written ({out} is left as it was).", file=sys.stderr)
+        env.close()
+        return 130
     for i, (episode_return, steps) in enumerate(episodes):
         print(f"episode {i}: return {episode_return:.1f} in {steps} steps")
     print(f"Wrote {out} ({env.frame_rate:g} fps, {args.width}x{args.height}) from {path}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import os
 import re
 import sys
@@ -9,6 +10,15 @@ from collections.abc import Callable
 from typing import NoReturn
 
 from absl import flags
+
+# Names a newcomer reaches for that are not fields here, and the fields they mean.
+SYNONYMS = {
+    "learning_rate": ("actor_lr", "critic_lr"),
+    "lr": ("actor_lr", "critic_lr"),
+    "steps": ("num_steps",),
+    "total_timesteps": ("num_steps",),
+    "seeds_count": ("num_seeds",),
+}
 
 
 def fail(message: str) -> NoReturn:
@@ -26,8 +36,19 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
 
     def parse(argv: list[str]) -> list[str]:
         file_arg = next((a.split("=", 1)[1] for a in argv[1:] if a.startswith(f"--{flag}=")), None)
-        if file_arg is not None and not os.path.isfile(file_arg.split(":", 1)[0]):
-            fail(f"{flag} file {file_arg.split(':', 1)[0]} does not exist (e.g. --{flag}={example})")
+        if file_arg is not None:
+            name = file_arg.split(":", 1)[0]
+            if not os.path.exists(name):
+                fail(f"{flag} file {name} does not exist (e.g. --{flag}={example})")
+            if not os.path.isfile(name):
+                fail(f"{flag} file {name} is not a regular file (a folder or a device?): e.g. --{flag}={example}")
+        for arg in argv[1:]:  # `--confg.num_steps`: a misspelt flag, not a field of the config file.
+            key = arg[2:].split("=", 1)[0] if arg.startswith("--") else ""
+            prefix, _, rest = key.partition(".")
+            if rest and prefix not in flags.FLAGS:
+                close = difflib.get_close_matches(prefix, list(flags.FLAGS), n=1)
+                hint = f" (did you mean --{close[0]}.{rest}?)" if close else ""
+                fail(f"unknown flag --{prefix} in --{key}{hint}")
         in_file = False  # The config file itself failed (not an override): the message names the file.
         try:
             return flags.FLAGS(argv)
@@ -44,6 +65,12 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
             if isinstance(error, (AttributeError, KeyError)):
                 name = message.strip("\"'")  # Without the repr's quotes.
                 message = f"no such {flag} field: {name}"
+                named = [a.split("=")[0][len(flag) + 3 :] for a in argv[1:] if a.startswith(f"--{flag}.")]
+                for field in named:
+                    meant = SYNONYMS.get(field.rsplit(".", 1)[-1])
+                    if meant and field.rsplit(".", 1)[-1] in name:
+                        where = field.rsplit(".", 1)[0] + "." if "." in field else ""
+                        message += f" (did you mean {' or '.join(f'{flag}.{where}{m}' for m in meant)}?)"
         except Exception as error:  # noqa: BLE001 - the file's own code raised anything else: its one line.
             in_file = True
             message = f"{type(error).__name__}: {error}"

@@ -363,3 +363,51 @@ def test_a_sweep_whose_lock_file_is_unlinked_stops_its_cells_in_one_line(tmp_pat
     assert proc.returncode == 2, out + err
     assert "sweep.lock was removed or replaced while this process drove the sweep" in out
     assert list((cell / "checkpoints").glob("ckpt-*.pt"))  # Its cell stopped with a checkpoint.
+
+
+# --- One line for what a newcomer mistypes ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "args, said",
+    [
+        (["--config=/dev/zero"], "config file /dev/zero is not a regular file (a folder or a device?)"),
+        (["--config=configs"], "config file configs is not a regular file"),
+        (
+            ["--config=configs/smoke.py", "--confg.num_steps=5"],
+            "unknown flag --confg in --confg.num_steps (did you mean --config.num_steps?)",
+        ),
+        (
+            ["--config=configs/smoke.py", "--config.agent.learning_rate=0.1"],
+            "(did you mean config.agent.actor_lr or config.agent.critic_lr?)",
+        ),
+    ],
+)
+def test_a_mistyped_flag_or_file_is_one_line_naming_the_fix(args, said):
+    done = _cli(RUN, *args)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and said in lines[0], done.stderr
+
+
+# --- A render that is stopped leaves no MP4 under the name asked for ---------------------------------------------
+
+
+@pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
+def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
+    import os
+    import signal
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    run = _checkpointed(tmp_path, steps=200)
+    out = tmp_path / "v.mp4"
+    args = [sys.executable, "eval/render.py", "--ckpt", str(run), "--out", str(out), "--episodes", "50"]
+    partial = tmp_path / ".v.mp4.partial.mp4"
+    proc = _started(args, root, lambda: partial.exists() and partial.stat().st_size > 1000)
+    proc.send_signal(getattr(signal, how))
+    _, err = proc.communicate(timeout=120)
+    assert not out.exists()  # Neither a 48-byte stub nor a partial video under the final name.
+    if how == "SIGINT":
+        lines = [line for line in err.splitlines() if line.strip() and "Rendering" not in line]
+        assert proc.returncode == 130 and lines == [f"Interrupted: no video written ({out} is left as it was)."], err
+        assert not partial.exists()

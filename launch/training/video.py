@@ -52,6 +52,9 @@ def record(
     Returns:
       Each episode's `(return, steps)`; the video holds `steps + 1` frames of it (the first
       observation, then one per control step).
+
+    The frames go to a temporary file beside `path`, renamed to `path` only once the video is whole:
+    a render killed or interrupted leaves no partial MP4 under the name asked for.
     """
     import imageio.v2 as imageio
 
@@ -59,9 +62,11 @@ def record(
         raise ValueError(f"Video size must be even for H.264, got {width}x{height}.")
     check_writable(path)
     episodes_done = []
+    partial = os.path.join(os.path.dirname(os.path.abspath(path)), f".{os.path.basename(path)}.partial.mp4")
     writer = imageio.get_writer(
-        path, fps=env.frame_rate, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=2
+        partial, fps=env.frame_rate, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=2
     )
+    whole = False
     try:
         for _ in range(episodes):
             timestep = env.reset()
@@ -76,6 +81,11 @@ def record(
                 total += float(timestep.reward)
                 steps += 1
             episodes_done.append((total, steps))
+        whole = True
     finally:
         writer.close()
+        if whole:
+            os.replace(partial, path)
+        elif os.path.exists(partial):
+            os.remove(partial)
     return episodes_done
