@@ -1,13 +1,19 @@
-"""The agents by name: adding one is a folder under `agents/` and one line in `AGENTS`.
+"""The agents by name: a built-in one is a folder under `agents/` and one line in `AGENTS`; one from outside the
+repository is named by its import path, `agent.name="my_pkg.droq:DroQConfig"`, as Gymnasium's `entry_point`.
 
 An entry maps `agent.name` to its config class as `module:Class`; the config class
 names its learner the same way (`LEARNER`), imported only when an agent is built,
-so reading and checking a config needs no torch.
+so reading and checking a config needs no torch. An import path names the config class
+itself (its `LEARNER` names the learner), or a learner class whose `CONFIG` is its config
+class; the path is the agent's name in the saved config, so every process (a resume, a
+render, a sweep's cells) resolves it from the config alone, given the same `PYTHONPATH`.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Any
 
 from agents.config import AgentConfig, AgentConfigError
@@ -20,36 +26,98 @@ AGENTS: dict[str, str] = {
 DEFAULT = "sspg"  # The agent a config trains when it names none (a config file's variant, `agent.name`).
 
 
+_FROM_PATHS: dict[str, type[AgentConfig]] = {}  # Import path -> config class, for each agent named so.
+_LEARNERS: dict[type, type] = {}  # Config class -> learner class, where a path named the learner itself.
+
+
 def _load(reference: str):
     module, _, name = reference.partition(":")
     return getattr(importlib.import_module(module), name)
 
 
-def config_class(name: str) -> type[AgentConfig]:
-    """The config class registered as `name`.
+def is_path(name) -> bool:
+    """Whether `name` is an import path (`module:Attribute`) rather than a built-in agent's name."""
+    return isinstance(name, str) and ":" in name and name not in AGENTS
+
+
+def import_path(path: str, what: str):
+    """The object `module:attribute` names, imported now.
 
     Raises:
-      AgentConfigError: no agent of that name.
+      ImportError: one line naming the path and the `PYTHONPATH` it was looked up on.
     """
+    module_name, _, attribute = path.partition(":")
+    where = os.environ.get("PYTHONPATH", "") or "(empty)"
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as error:  # noqa: BLE001 - the module's own code may raise anything: one line for all.
+        raise ImportError(
+            f"{what} {path!r}: module {module_name!r} cannot be imported ({type(error).__name__}: {error}); looked "
+            f"up on PYTHONPATH={where} and sys.path ({', '.join(sys.path[:3])}, ...): add its folder to PYTHONPATH."
+        ) from None
+    found = module
+    for part in attribute.split("."):
+        found = getattr(found, part, None)
+        if found is None:
+            raise ImportError(f"{what} {path!r}: {module_name} has no {attribute!r} (found in {module.__file__}).")
+    return found
+
+
+def _from_path(path: str) -> type[AgentConfig]:
+    if path not in _FROM_PATHS:
+        try:
+            found = import_path(path, "agent.name")
+        except ImportError as error:
+            raise AgentConfigError(str(error)) from None
+        cls = found if isinstance(found, type) and issubclass(found, AgentConfig) else getattr(found, "CONFIG", None)
+        if not (isinstance(cls, type) and issubclass(cls, AgentConfig)):
+            raise AgentConfigError(
+                f"agent.name {path!r} is neither an AgentConfig subclass nor a learner class with a CONFIG "
+                "(its config class): see WORKSPACE.md, 'Add code from outside'."
+            )
+        if cls is not found:
+            _LEARNERS[cls] = found
+        elif not cls.LEARNER:
+            raise AgentConfigError(f"agent.name {path!r}: {cls.__name__}.LEARNER names no learner ('module:Class').")
+        _FROM_PATHS[path] = cls
+    return _FROM_PATHS[path]
+
+
+def config_class(name: str) -> type[AgentConfig]:
+    """The config class registered as `name`, or named by the import path `name`.
+
+    Raises:
+      AgentConfigError: no agent of that name, or a path that cannot be imported (one line naming it).
+    """
+    if is_path(name):
+        return _from_path(name)
     if name not in AGENTS:
-        raise AgentConfigError(f"Unknown agent.name {name!r}: expected one of {', '.join(AGENTS)}.")
+        raise AgentConfigError(
+            f"Unknown agent.name {name!r}: expected one of {', '.join(AGENTS)}, or an import path "
+            "('my_pkg.agent:MyConfig') of an agent from outside the repository."
+        )
     return _load(AGENTS[name])
 
 
+def names() -> list[str]:
+    """Every agent's name: the built-in ones, then the import paths named so far in this process."""
+    return [*AGENTS, *_FROM_PATHS]
+
+
 def name_of(config: AgentConfig) -> str:
-    """The registered name of `config`'s class."""
-    return next(name for name in AGENTS if type(config) is config_class(name))
+    """The registered name (or import path) of `config`'s class."""
+    return next(name for name in names() if type(config) is config_class(name))
 
 
 def learner_class(config: AgentConfig) -> type:
     """The learner class `config` names, imported now."""
-    return _load(type(config).LEARNER)
+    return _LEARNERS.get(type(config)) or _load(type(config).LEARNER)
 
 
 def presets() -> dict[str, dict[str, Any]]:
     """Every agent's own presets (its config class's `PRESETS`) as dotted config fields, `agent.name` included."""
     found: dict[str, dict[str, Any]] = {}
-    for name in AGENTS:
+    for name in names():
         for preset, fields in config_class(name).PRESETS.items():
             found[preset] = {"agent.name": name, **{f"agent.{field}": value for field, value in fields.items()}}
     return found
@@ -58,7 +126,7 @@ def presets() -> dict[str, dict[str, Any]]:
 def all_fields() -> dict[str, type]:
     """Every registered agent's fields and their types (the agent sub-config of a config file)."""
     fields: dict[str, type] = {}
-    for name in AGENTS:
+    for name in names():
         fields.update(config_class(name).field_types())
     return fields
 
@@ -76,7 +144,7 @@ def resolve(values: dict[str, Any]) -> AgentConfig:
     own = cls.field_types()
     foreign = sorted(k for k, v in values.items() if k not in own and v is not None)
     if foreign:
-        owners = [n for n in AGENTS if foreign[0] in config_class(n).field_types()]
+        owners = [n for n in names() if foreign[0] in config_class(n).field_types()]
         where = f"a field of {', '.join(owners)}" if owners else "no agent's field"
         raise AgentConfigError(f"agent.{foreign[0]} is {where}; agent.name={name!r} has no such field.")
     return cls.from_dict({k: v for k, v in values.items() if k in own})

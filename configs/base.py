@@ -84,7 +84,7 @@ def make(env: str, name: str, variant: str = registry.DEFAULT, num_steps: int = 
     """
     variant = variant or registry.DEFAULT
     known = presets()
-    if variant not in known and variant not in registry.AGENTS:
+    if variant not in known and variant not in registry.AGENTS and not registry.is_path(variant):
         raise ValueError(
             f"Unknown config variant {variant!r}: expected an agent ({', '.join(registry.AGENTS)}) "
             f"or a preset ({', '.join(known)})."

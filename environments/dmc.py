@@ -47,17 +47,30 @@ def _load_suite(domain, task, **task_kwargs):
 class DMCEnvironment(TaskEnvironment):
     """A dm_control `control.Environment` behind the project's dm_env contract."""
 
-    def __init__(self, domain: str, task: str, seed: int, *, action_repeat: int = 1, time_limit: int | None = None):
+    def __init__(
+        self,
+        domain: str,
+        task: str,
+        seed: int,
+        *,
+        action_repeat: int = 1,
+        time_limit: int | None = None,
+        factory: Callable | None = None,
+        name: str | None = None,
+    ):
+        """`factory` (a suite-style task factory from outside the repository, named `name`) replaces the lookup of
+        `domain` and `task`."""
         task_kwargs = {"random": seed, "environment_kwargs": {"flat_observation": False}}
         if time_limit is not None:
             # The base class counts agent steps; dm_control's own limit must not end first.
             task_kwargs["time_limit"] = float("inf")
-        self._env = all_tasks()[(domain, task)](**task_kwargs)
+        name = name or f"dmc:{domain}-{task}"
+        self._env = (factory or all_tasks()[(domain, task)])(**task_kwargs)
         try:
             observation_spec = self._env.observation_spec()  # dm_control builds it from a first observation.
         except AttributeError as error:
             raise ValueError(
-                f"dmc:{domain}-{task}: its task's get_observation must return numpy arrays ({error}); "
+                f"{name}: its task's get_observation must return numpy arrays ({error}); "
                 "see WORKSPACE.md, 'Adding a dm_control task'."
             ) from None
         self._keys = tuple(observation_spec.keys())
@@ -69,7 +82,7 @@ class DMCEnvironment(TaskEnvironment):
         self._size = size
         spec = self._env.action_spec()
         super().__init__(
-            f"dmc:{domain}-{task}",
+            name,
             size,
             spec.minimum,
             spec.maximum,

@@ -118,7 +118,9 @@ def _resized(frame: np.ndarray, height: int, width: int) -> np.ndarray:
 class GymEnvironment(TaskEnvironment):
     """A Gymnasium environment behind the project's dm_env contract."""
 
-    def __init__(self, env_id: str, seed: int, *, action_repeat: int = 1, time_limit: int | None = None):
+    def __init__(
+        self, env_id: str, seed: int, *, action_repeat: int = 1, time_limit: int | None = None, name: str | None = None
+    ):
         import gymnasium
 
         os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # Classic control draws with pygame: off-screen.
@@ -147,7 +149,7 @@ class GymEnvironment(TaskEnvironment):
         self._renderers: dict = {}
         size = int(np.prod(env.observation_space.shape))
         super().__init__(
-            f"gym:{env_id}", size, space.low, space.high, action_repeat=action_repeat, time_limit=time_limit
+            name or f"gym:{env_id}", size, space.low, space.high, action_repeat=action_repeat, time_limit=time_limit
         )
 
     def _own_limit(self) -> int | None:

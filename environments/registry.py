@@ -2,17 +2,26 @@
 
 Names have the form `dmc:<domain>-<task>` (the DeepMind Control Suite and the
 project's own tasks in `environments/tasks/`) or `gym:<EnvId>` (Gymnasium
-environments with continuous actions).
+environments with continuous actions), or are an import path to a task outside the
+repository, `my_pkg.tasks:walker_backward`, as Gymnasium's `entry_point`: either a
+dm_control suite-style factory (`def easy(time_limit=..., random=None,
+environment_kwargs=None)`, told by its `random` parameter) or a Gymnasium environment
+class or function returning one. The path is the task's name in the saved config, so
+every process resolves it from the config alone, given the same `PYTHONPATH`.
 """
 
 from __future__ import annotations
 
 import difflib
 import functools
+import inspect
+import re
 
 from environments.base import TaskEnvironment
 
 FAMILIES = ("dmc", "gym")
+PATH = "path"  # The family `parse_name` gives a task named by its import path.
+_IMPORT_PATH = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 _LIST_HINT = "Run `python -m environments --list` to see every name."
 
 
@@ -36,6 +45,8 @@ def parse_name(name: str) -> tuple[str, str]:
             f"(e.g. 'dmc:walker-walk') or 'gym:<EnvId>' (e.g. 'gym:Hopper-v5').{hint} {_LIST_HINT}"
         )
     family, rest = name.split(":", 1)
+    if family not in FAMILIES and _IMPORT_PATH.match(name) and "." in family:
+        return PATH, name
     if family not in FAMILIES:
         raise ValueError(
             f"Task name {name!r} has unknown family {family!r}: expected one of "
@@ -78,6 +89,8 @@ def make(
         raise ValueError(f"action_repeat must be an integer >= 1, got {action_repeat!r}.")
     if time_limit is not None and (not isinstance(time_limit, int) or time_limit < 1):
         raise ValueError(f"time_limit must be None or an integer >= 1, got {time_limit!r}.")
+    if family == PATH:
+        return _from_path(rest, seed, action_repeat, time_limit)
     if family == "dmc":
         from environments import dmc
 
@@ -97,6 +110,35 @@ def make(
         offered = [f"gym:{i}" for i in gym_adapter.registered_ids() if not gym_adapter.retired(i)]
         raise ValueError(_unknown(name, offered))
     return gym_adapter.GymEnvironment(rest, seed, action_repeat=action_repeat, time_limit=time_limit)
+
+
+def _from_path(path: str, seed: int, action_repeat: int, time_limit: int | None) -> TaskEnvironment:
+    """The task an import path names: a dm_control suite-style factory, or a Gymnasium environment (its class or a
+    function returning one), registered with Gymnasium as `outside/module.Name`."""
+    from agents.registry import import_path
+
+    try:
+        found = import_path(path, "env")
+    except ImportError as error:
+        raise ValueError(str(error)) from None
+    try:
+        parameters = inspect.signature(found).parameters
+    except (TypeError, ValueError):
+        raise ValueError(f"env {path!r} names a {type(found).__name__}, not a task factory or class.") from None
+    if "random" in parameters:
+        from environments import dmc
+
+        return dmc.DMCEnvironment(
+            "", "", seed, action_repeat=action_repeat, time_limit=time_limit, factory=found, name=path
+        )
+    import gymnasium
+
+    from environments import gym_adapter
+
+    env_id = "outside/" + path.replace(":", ".")  # Gymnasium's make would read `module:Name` itself: no colon.
+    if env_id not in gymnasium.registry:
+        gymnasium.register(id=env_id, entry_point=found)
+    return gym_adapter.GymEnvironment(env_id, seed, action_repeat=action_repeat, time_limit=time_limit, name=path)
 
 
 @functools.cache

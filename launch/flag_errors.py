@@ -27,6 +27,22 @@ def fail(message: str) -> NoReturn:
     sys.exit(2)
 
 
+def _register_agents(argv: list[str], flag: str) -> None:
+    """Imports an agent named by import path (`--config.agent.name=my_pkg.droq:DroQConfig`) before the config file
+    is read, so that its own fields (`--config.agent.dropout`) are fields of the config; a path that cannot be
+    imported is one line."""
+    from agents import registry
+    from agents.config import AgentConfigError
+
+    for arg in argv[1:]:
+        key, _, value = arg.partition("=")
+        if key == f"--{flag}.agent.name" and registry.is_path(value):
+            try:
+                registry.config_class(value)
+            except AgentConfigError as error:
+                fail(str(error))
+
+
 def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
     """A `flags_parser` for `app.run` whose config-file flag is `--<flag>` (e.g. `config`, `sweep`).
 
@@ -49,6 +65,7 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
                 close = difflib.get_close_matches(prefix, list(flags.FLAGS), n=1)
                 hint = f" (did you mean --{close[0]}.{rest}?)" if close else ""
                 fail(f"unknown flag --{prefix} in --{key}{hint}")
+        _register_agents(argv, flag)
         in_file = False  # The config file itself failed (not an override): the message names the file.
         try:
             return flags.FLAGS(argv)

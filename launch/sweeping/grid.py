@@ -236,6 +236,12 @@ def _cell_config(
 ) -> dict[str, Any]:
     named = arms.get(arm)
     parameter = named.config if named else arm
+    for name in (overrides.get("agent.name"), named and named.overrides.get("agent.name")):
+        if registry.is_path(name):  # Before the base config is built: its fields become the config's.
+            try:
+                registry.config_class(name)
+            except AgentConfigError as error:
+                raise SweepError(f"sweep arm {arm!r}: {error}") from None
     try:
         config = module.get_config(parameter)
     except Exception as error:  # noqa: BLE001 - a base config's own code may raise anything: one line for all.
