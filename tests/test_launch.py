@@ -264,3 +264,24 @@ def test_show_prints_every_field_with_its_value_and_origin_and_trains_nothing(tm
     assert rows["time_limit"] == ["50", "config file"] and rows["device"] == ["'cpu'", "default"]
     assert rows["agent.num_critics"] == ["2", "default (SSPGConfig)"]
     assert not (tmp_path / "run").exists()
+
+
+def test_show_gives_what_an_unset_field_resolves_to_on_the_task():
+    """`agent.target_entropy` None is -|A| x the scale on the task (walker: 6 actions); a None time limit the task's."""
+    done = subprocess.run(
+        [
+            sys.executable,
+            "launch/run.py",
+            "--config=configs/walker.py:sac",
+            "--config.agent.target_entropy_scale=0.5",
+            "--show",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    rows = {line.split()[0]: line for line in done.stdout.splitlines()}
+    assert "None (resolves to -3: -0.5 x |A| = 6 on dmc:walker-walk)" in rows["agent.target_entropy"]
+    assert "None (the task's own: 1000 steps)" in rows["time_limit"]

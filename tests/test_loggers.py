@@ -173,3 +173,19 @@ def test_a_logger_that_raises_as_it_starts_is_one_line_naming_it(tmp_path):
         "logger 'tests.test_loggers:_Refusing' could not start: RuntimeError: file store in maintenance mode "
         "(drop it from --config.loggers to train without it)"
     )
+
+
+def test_without_a_terminal_a_progress_line_comes_every_interval_with_the_rate_and_time_left(capsys):
+    from launch.loggers.terminal import Progress
+
+    now = [0.0]
+    progress = Progress(total=10_000, initial=0, enabled=True, every=60.0, clock=lambda: now[0])
+    for step in range(10, 1001, 10):
+        now[0] = step / 10.0  # 10 steps a second.
+        progress.step(step)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == ["step 600 of 10000: 10.0 steps/s, about 15 min left"]  # At 60 s; the next is due at 120 s.
+    quiet = Progress(total=10_000, initial=0, enabled=False, every=60.0, clock=lambda: now[0])
+    now[0] = 1e6
+    quiet.step(5000)
+    assert capsys.readouterr().out == ""  # progress=False (a sweep's cell): no lines.

@@ -1,8 +1,11 @@
-"""The terminal display of a run: a tqdm bar on a terminal, one plain line per evaluation otherwise."""
+"""The terminal display of a run: a tqdm bar on a terminal; otherwise (a log file, a scheduler's output) one
+plain line per evaluation and a progress line every `EVERY` seconds (steps, rate, time left), not silence
+until the first evaluation."""
 
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -14,12 +17,25 @@ def significant(x: float) -> str:
     return f"{x:.0f}" if abs(x) >= 1000 else f"{x:.3g}"
 
 
-class Progress:
-    """The bar (when stderr is a terminal and `enabled`) and the lines printed beside it."""
+EVERY = 60.0  # Seconds between progress lines where there is no bar.
 
-    def __init__(self, total: int, initial: int, enabled: bool = True):
+
+def _duration(seconds: float) -> str:
+    seconds = int(seconds)
+    return f"{seconds} s" if seconds < 120 else f"{seconds // 60} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"
+
+
+class Progress:
+    """The bar (when stderr is a terminal and `enabled`), or a line every `every` seconds (when `enabled` and
+    there is no terminal), and the lines printed beside either."""
+
+    def __init__(self, total: int, initial: int, enabled: bool = True, every: float = EVERY, clock=time.monotonic):
         self._bar = None
         self.postfix: dict[str, str] = {}
+        self._total, self._lines = total, enabled and not sys.stderr.isatty()
+        self._every, self._clock = every, clock
+        self._since = (clock(), initial)  # Where the rate is read from.
+        self._next = clock() + every
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
@@ -28,6 +44,12 @@ class Progress:
     def step(self, step: int) -> None:
         if self._bar is not None and step % 100 == 0:
             self._bar.update(step - self._bar.n)
+        elif self._lines and step % 10 == 0 and (now := self._clock()) >= self._next:
+            self._next = now + self._every
+            start, first = self._since
+            rate = (step - first) / max(now - start, 1e-9)
+            left = f", about {_duration((self._total - step) / rate)} left" if rate > 0 else ""
+            print(f"step {step} of {self._total}: {rate:.1f} steps/s{left}", flush=True)
 
     def show(self, **values: str) -> None:
         self.postfix.update(values)

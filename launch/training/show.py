@@ -29,6 +29,7 @@ def describe(config, file_config, overrides: dict[str, Any]) -> str:
     preset = base.presets().get(variant, {})
     plain = flatten(base.make("", "", variant or registry.DEFAULT).to_dict())  # No task, no name: the file's.
     agent_class = type(registry.resolve(dict(config.agent))).__name__
+    derived = _derived(resolved)
     rows = []
     for key in sorted(resolved, key=lambda k: (k.startswith("agent."), k)):
         if key in overrides:
@@ -41,10 +42,31 @@ def describe(config, file_config, overrides: dict[str, Any]) -> str:
             origin = "config file"
         else:
             origin = "default"
-        rows.append((key, _shown(resolved[key]), origin))
+        rows.append((key, _shown(resolved[key]) + derived.get(key, ""), origin))
     width = max(len(k) for k, _, _ in rows)
     values = max(len(v) for _, v, _ in rows)
     return "\n".join(f"{k:<{width}}  {v:<{values}}  {o}" for k, v, o in rows)
+
+
+def _derived(resolved: dict[str, Any]) -> dict[str, str]:
+    """What an unset field resolves to on this task, where that is not its own value: the target entropy a learned
+    alpha is tuned toward (`-scale x |A|`), the episode length a `None` time limit leaves, the seeds a group trains."""
+    out = {}
+    try:
+        import environments
+
+        env = environments.make(resolved["env"], seed=0)
+    except Exception:  # noqa: BLE001 - an unknown task is the run's own one-line error; here it only shows less.
+        return out
+    act = env.action_spec().shape[0]
+    limit = env._own_limit() if hasattr(env, "_own_limit") else None
+    env.close()
+    if resolved.get("agent.target_entropy", 0) is None and "agent.target_entropy_scale" in resolved:
+        scale = resolved["agent.target_entropy_scale"]
+        out["agent.target_entropy"] = f" (resolves to {-scale * act:g}: -{scale:g} x |A| = {act} on {resolved['env']})"
+    if resolved.get("time_limit", 0) is None and limit:
+        out["time_limit"] = f" (the task's own: {limit} steps)"
+    return out
 
 
 def _shown(value: Any) -> str:
