@@ -8,6 +8,7 @@ as length-1.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 from collections.abc import Callable
@@ -155,4 +156,8 @@ class DMCEnvironment(TaskEnvironment):
         self._needs_reset = True
 
     def close(self):
+        # Its rendering contexts are freed now, while dm_control's render thread still runs: left to the garbage
+        # collector at exit (OSMesa), each freeing printed "cannot schedule new futures after shutdown".
+        with contextlib.suppress(Exception):  # A physics already freed, or never rendered: nothing to free.
+            self._env.physics.free()
         self._env.close()

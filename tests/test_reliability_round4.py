@@ -411,3 +411,41 @@ def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
         lines = [line for line in err.splitlines() if line.strip() and "Rendering" not in line]
         assert proc.returncode == 130 and lines == [f"Interrupted: no video written ({out} is left as it was)."], err
         assert not partial.exists()
+
+
+# --- A newcomer's edges -------------------------------------------------------------------------------------------
+
+
+def test_an_unknown_task_leaves_no_workdir_behind(tmp_path):
+    done = _cli(RUN, "--config=configs/smoke.py", "--config.env=dmc:walker-wlak", f"--config.workdir={tmp_path / 'r'}")
+    assert done.returncode == 2 and "Unknown task 'dmc:walker-wlak'" in done.stderr
+    assert not (tmp_path / "r").exists()  # Not an empty folder holding a .lock.
+
+
+def test_render_names_what_is_there_for_a_missing_checkpoint_a_csv_and_an_arms_folder(tmp_path):
+    run = _checkpointed(tmp_path, steps=400)
+    missing = _cli("eval/render.py", "--ckpt", str(run / "checkpoints" / "ckpt-999.pt"))
+    assert "does not exist;" in missing.stderr and "holds ckpt-200.pt, ckpt-400.pt" in missing.stderr
+    (tmp_path / "eval.csv").write_text("step,eval_return_mean\n1,2\n")
+    csv = _cli("eval/render.py", "--ckpt", str(tmp_path / "eval.csv"))
+    assert "is not a checkpoint" in csv.stderr and "corrupt" not in csv.stderr
+    arm = tmp_path / "sweep" / "dmc_cartpole-swingup" / "sac"
+    for seed in ("seed0", "seed1"):
+        (arm / seed).mkdir(parents=True)
+    listed = _cli("eval/render.py", "--ckpt", str(arm))
+    assert "holds no run: it holds seed0, seed1, give one of them" in listed.stderr
+
+
+def test_an_osmesa_render_ends_without_atexit_noise(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    run = _checkpointed(tmp_path, steps=200)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    args = [sys.executable, "eval/render.py", "--ckpt", str(run), "--max-steps", "5", "--out", str(tmp_path / "v.mp4")]
+    done = subprocess.run(
+        args, cwd=root, env={**os.environ, "MUJOCO_GL": "osmesa"}, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Exception ignored" not in done.stderr and "cannot schedule new futures" not in done.stderr, done.stderr

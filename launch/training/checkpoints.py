@@ -151,8 +151,16 @@ def resolve(path: str) -> str:
     if os.path.isdir(path):
         directory = path if os.path.basename(os.path.normpath(path)) == "checkpoints" else checkpoint_dir(path)
         if not os.path.isdir(directory):
+            runs = sorted(n for n in os.listdir(path) if os.path.isdir(checkpoint_dir(os.path.join(path, n))))
+            seeds = sorted(n for n in os.listdir(path) if re.match(r"^seeds?\d", n))
+            inside = runs or seeds
+            hint = (
+                f": it holds {', '.join(inside[:6])}{', ...' if len(inside) > 6 else ''}, give one of them"
+                if inside
+                else ""
+            )
             raise CheckpointError(
-                f"{path} holds no run: expected a checkpoint file, a checkpoints/ folder or a workdir."
+                f"{path} holds no run{hint} (expected a checkpoint file, a checkpoints/ folder or a workdir)."
             )
         latest = os.path.join(directory, LATEST)
         if os.path.lexists(latest):
@@ -162,9 +170,17 @@ def resolve(path: str) -> str:
             raise CheckpointError(f"{directory} holds no checkpoint (ckpt-<step>.pt).")
         return found[-1]
     if not os.path.exists(path):
-        raise CheckpointError(f"Checkpoint {path} does not exist.")
+        there = [os.path.basename(p) for p in list_checkpoints(os.path.dirname(path) or ".")]
+        listed = f"; {os.path.dirname(path) or '.'} holds {', '.join(there)}" if there else ""
+        raise CheckpointError(f"Checkpoint {path} does not exist{listed}.")
     if not stat.S_ISREG(os.stat(path).st_mode):
         raise CheckpointError(f"Checkpoint {path} is not a regular file: give a checkpoint file or a run's workdir.")
+    with open(path, "rb") as f:
+        if f.read(4) != b"PK\x03\x04":  # torch.save writes a zip archive; a CSV or a config is not one.
+            raise CheckpointError(
+                f"{path} is not a checkpoint (a ckpt-<step>.pt file torch wrote): give a checkpoint file or a run's "
+                "workdir."
+            )
     return _followed(path)
 
 

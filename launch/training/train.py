@@ -93,6 +93,7 @@ def setup(config) -> Run:
             f"{workdir} is a seed's folder of the group trained in {group}: resume the group there "
             f"(--config.workdir={group} with its seeds), or choose another --config.workdir."
         )
+    fresh = not os.path.exists(workdir)  # Made by this setup: removed again if the run never starts.
     try:
         lock = WorkdirLock(workdir).acquire()
     except OSError as error:
@@ -188,7 +189,7 @@ def setup(config) -> Run:
                     flush=True,
                 )
     except BaseException:
-        lock.release()
+        lock.abandon() if fresh else lock.release()  # An unknown task leaves no empty workdir holding its lock.
         raise
     resumed = None if latest is None else latest["path"]
     return Run(state, workdir, resolve.seed_workdirs(cfg), agent.evaluation_actor(), resumed, lock)

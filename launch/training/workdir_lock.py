@@ -9,6 +9,7 @@ still the one it holds, and stops if not.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 
@@ -74,6 +75,14 @@ class WorkdirLock:
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
+
+    def abandon(self) -> None:
+        """Releases the lock and removes its file, and the folder too where nothing else is in it (a run that
+        made its workdir and never started)."""
+        self.release()
+        with contextlib.suppress(OSError):
+            os.remove(self.path)
+            os.rmdir(os.path.dirname(self.path))
 
     def __enter__(self) -> WorkdirLock:
         return self.acquire()
