@@ -91,28 +91,28 @@ def make(env: str, name: str, variant: str = registry.DEFAULT, num_steps: int = 
         )
     preset = known.get(variant)
     config = config_dict.ConfigDict()
-    config.name = name if variant == registry.DEFAULT else f"{name}-{variant}"
-    config.env = env
-    config.seed = 0
+    config.name = name if variant == registry.DEFAULT else f"{name}-{variant}"  # The run's name: its default workdir's.
+    config.env = env  # A task: `dmc:<domain>-<task>`, `gym:<EnvId>`, or `my_pkg.tasks:factory` from outside.
+    config.seed = 0  # Seeds the task, the networks and every draw; the evaluation task gets seed + 10000.
     # Seeds as a batch axis: one process trains num_seeds independent seeds, seed .. seed+K-1
     # (or the `seeds` tuple), each written to <workdir>/seed<s>/; 1 is a single run in <workdir>.
     config.num_seeds = 1
-    config.seeds = config_dict.placeholder(tuple)
+    config.seeds = config_dict.placeholder(tuple)  # A group's seeds, e.g. (0, 1, 2); unset: seed .. seed+K-1.
     # The update's matmuls (agents/precision.py): unset is float32 (a resumed run keeps its own),
     # "bfloat16" where the machine has bfloat16 matmuls (refused where not), "auto" to take it where it has.
     config.precision = config_dict.placeholder(str)
-    config.num_steps = num_steps
+    config.num_steps = num_steps  # Environment steps to train for (after action repeat).
     config.start_steps = 10_000  # Uniform random actions first, as the authors' code.
-    config.action_repeat = 1
+    config.action_repeat = 1  # Each agent action applied this many times; rewards summed.
     config.time_limit = config_dict.placeholder(int)  # Episode length override, agent steps.
     config.workdir = ""  # Empty: runs/<name>-<env>-seed<seed>-<time>.
-    config.eval_every = 10_000
-    config.eval_episodes = 10
-    config.checkpoint_every = 50_000
-    config.keep_checkpoints = 2
+    config.eval_every = 10_000  # Steps between deterministic evaluations (`tanh(mu)`) on a separate task.
+    config.eval_episodes = 10  # Episodes an evaluation averages.
+    config.checkpoint_every = 50_000  # Steps between checkpoints (any step: episodes in progress are replayed).
+    config.keep_checkpoints = 2  # The newest kept: a corrupt one always has a complete predecessor.
     config.video_every = 0  # >0: an evaluation video every this many steps.
     config.video_size = (240, 320)  # (height, width) of training videos.
-    config.device = "cpu"
+    config.device = "cpu"  # Where the update runs: "cpu", or "cuda" where a GPU is.
     config.threads = 0  # torch.set_num_threads; 0 keeps torch's default.
     # The update as one compiled graph (agents/compiled.py): 1.6x the eager update's speed on a 2-core CPU
     # (benchmarks/results/update_speed_graph.txt), after a compile at the first update; False runs it eagerly.
