@@ -24,7 +24,7 @@ def main(path: str) -> None:
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slow.txt")
     with open(out, "w") as f:
         f.write(
-            f"# Tests over {SLOW_SECONDS:g} s in a full run here (python tests/slow_tier.py); -m 'not slow' skips them.\n"
+            f"# Over {SLOW_SECONDS:g} s in a full run here (python tests/slow_tier.py); -m 'not slow' skips them.\n"
         )
         f.write("".join(f"{n}\n" for n in slow))
     print(f"{len(slow)} slow tests of {len(totals)} timed; wrote {out}")
