@@ -24,6 +24,10 @@ second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Ant
 about 12 steps a second a cell, 2.3 h a cell. The `sspg` cells there: Hopper-v5 and HalfCheetah-v5 from 0 in
 6242 s and 6206 s (about 16 steps a second a cell); Walker2d-v5 and Ant-v5, resumed at steps 27000 and 22500,
 ran the rest in 5176 s and 6595 s (about 14 and 12 steps a second). Two to four cells a session (two at a time).
+
+Reacher-v5, Swimmer-v5 and Humanoid-v5 (the rest of the paper's Figure 1) joined later with the protocol
+unchanged, `sspg-fixed` at alpha 0.2 on Humanoid too (the authors use 0.1 there: the page says so). Their
+cost is measured from their first cells; none has run yet.
 """
 
 from ml_collections import config_dict
@@ -34,7 +38,17 @@ FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' tem
 def get_config():
     sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
     sweep.base = "configs/walker2d.py"  # Every Gym config is base.make with its env: the cells set theirs.
-    sweep.envs = ("gym:Hopper-v5", "gym:Walker2d-v5", "gym:HalfCheetah-v5", "gym:Ant-v5")
+    sweep.envs = (
+        "gym:Hopper-v5",
+        "gym:Walker2d-v5",
+        "gym:HalfCheetah-v5",
+        "gym:Ant-v5",
+        # The paper's Figure 1 has these three too (its claim's six with Ant, Hopper, Walker2d): the same
+        # protocol, grown by three tasks; HalfCheetah stays, outside the claim.
+        "gym:Reacher-v5",
+        "gym:Swimmer-v5",
+        "gym:Humanoid-v5",
+    )
     sweep.agents = ("sspg", "sspg-fixed", "sac")
     sweep.arms = {"sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA}}
     sweep.seeds = (0, 1, 2, 3, 4)

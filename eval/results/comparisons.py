@@ -96,6 +96,9 @@ def aggregate_comparison(
     seeds resampled within each task, the margin `MARGIN` of the baseline's mean normalised score; None where
     a task lacks either arm at `step`. Its steadiness is read at the evaluations before `step` all tasks reached."""
 
+    if any(e not in normalise for e in envs):
+        return None  # A task without a normaliser cannot be averaged in.
+
     def at_step(s: int) -> tuple[Verdict, tuple[int, int]] | None:
         pairs = [(at(groups.get((e, arm), []), s), at(groups.get((e, baseline), []), s)) for e in envs]
         if not envs or any(min(len(x), len(y)) < MIN_SEEDS for x, y in pairs):

@@ -31,7 +31,8 @@ PROTOCOL = """\
 - Tasks: Gymnasium MuJoCo v5. The paper's Figure 1 (its claim): Ant, Hopper, Reacher, Swimmer, Walker2d,
   Humanoid. HalfCheetah (its Table 1 only, no SAC row) is shown, outside the claim.
 - Arms, no per-task tuning: `sspg` (the default: alpha learned toward -|A| on `H(.|s')`), `sspg-fixed`
-  (alpha 0.2, the paper's and the authors' setting, made for Gym's reward scale), `sac` (as shipped).
+  (alpha 0.2, the paper's and the authors' setting, made for Gym's reward scale; on Humanoid too, where the
+  authors use 0.1), `sac` (as shipped).
 - Seeds 0-4 trained as one group a cell, float32, {budget} steps, 10k uniform random steps first (with
   updates from step 257, as the paper's Algorithm 1); deterministic evaluation (`tanh(mu)`, 10 episodes)
   every 10k steps on a separately seeded environment.{early}
@@ -63,9 +64,8 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     envs = sorted({e for e, _ in groups})
     rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
     paper = [e for e in PAPER_TASKS if e in envs]
-    overall = [
-        r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, reference.normalise, paper))
-    ]
+    norms, how = normalisers(groups, step, reference.normalise, paper)
+    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper))]
     runs = find_runs([directory])
     returns = last_training_returns(runs, step, agent_label)
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
@@ -86,7 +86,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
         "Each task, each arm against sac:\n",
         cmp.table(_outside(rows)),
         f"Over the paper's tasks that have cells ({', '.join(e.split(':')[-1] for e in paper)}; each task's "
-        "difference divided by its normaliser in the reference):\n",
+        f"difference divided by its normaliser: {how}):\n",
         cmp.table(overall, digits=3),
         "## Our SAC against published SAC\n",
         "A claim against a weaker SAC than the field's says less; the SAC parity study "
@@ -107,6 +107,29 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
         learners_table(learner_stats([directory], step), step),
     ]
     return Study(name, title, claim, "\n".join(body), f"{name}.png")
+
+
+def normalisers(groups, step: int, reference: dict[str, float], envs: list[str]) -> tuple[dict[str, float], str]:
+    """Each task's normaliser for the claim over tasks, and a line saying which rule gave it: the reference's score
+    (SimbaV2's v4 SAC at 300k) where it has the task, else the size of sac's own mean at the budget (Reacher and
+    Swimmer are not in SimbaV2's baseline); a task where that is under 1 is left without one (None: it cannot be
+    in the aggregate, and the page says so)."""
+    from eval.results.stats import at
+
+    norms, said = {}, []
+    for env in envs:
+        name = env.split(":")[-1]
+        if env in reference:
+            norms[env] = reference[env]
+            said.append(f"{name} {reference[env]:g} (the reference)")
+            continue
+        level = abs(float(at(groups.get((env, BASELINE), []), step).mean())) if groups.get((env, BASELINE)) else 0.0
+        if level >= 1.0:
+            norms[env] = level
+            said.append(f"{name} {level:.3g} (|sac's mean|: no reference figure)")
+        else:
+            said.append(f"{name} none (no reference figure, and sac's mean is near zero)")
+    return norms, "; ".join(said)
 
 
 def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:

@@ -1,0 +1,71 @@
+"""The studies' own readings on constructed runs: the six-task claim, its normalisers, and the precision controls."""
+
+import pytest
+
+from eval.plot import find_runs, load_groups
+from eval.results import comparisons as cmp
+from eval.results.studies import dmc100k, gym
+from tests.fakes import fake_run
+
+
+def _groups(tmp_path, cells: dict[tuple[str, str], list[float]], step=1000):
+    for (env, arm), values in cells.items():
+        for seed, value in enumerate(values):
+            fake_run(tmp_path, env, arm, seed, [value], every=step)
+    return load_groups(find_runs([str(tmp_path)]))
+
+
+def test_a_task_without_a_reference_normaliser_is_divided_by_sacs_mean_and_one_near_zero_by_none(tmp_path):
+    groups = _groups(
+        tmp_path,
+        {
+            ("gym:Hopper-v5", "sac"): [500, 510, 520],
+            ("gym:Reacher-v5", "sac"): [-6.0, -5.0, -4.0],
+            ("gym:Swimmer-v5", "sac"): [0.1, -0.2, 0.3],
+        },
+    )
+    envs = ["gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5"]
+    norms, how = gym.normalisers(groups, 1000, {"gym:Hopper-v5": 2160.0}, envs)
+    assert norms == {"gym:Hopper-v5": 2160.0, "gym:Reacher-v5": pytest.approx(5.0)}
+    assert "Reacher-v5 5 (|sac's mean|: no reference figure)" in how and "Swimmer-v5 none" in how
+    assert cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs) is None  # Swimmer has none.
+
+
+def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_comparable(tmp_path):
+    near = [500, 505, 510, 515, 520]
+    cells = {}
+    for env in gym.PAPER_TASKS:
+        cells[(env, "sac")] = near
+        cells[(env, "sspg")] = near  # Level on every task: comparable by the margin.
+        cells[(env, "sspg-fixed")] = [v - 200 for v in near] if env == "gym:Ant-v5" else near
+    groups = _groups(tmp_path, cells)
+    rows = [r for a in gym.ARMS for e in gym.PAPER_TASKS if (r := cmp.comparison(groups, e, a, "sac", 1000))]
+    table = gym._claim_table(rows, [], list(gym.PAPER_TASKS))
+    lines = {line.split(" | ")[0]: line for line in table.splitlines() if line.startswith("| sspg")}
+    assert "| **holds** |" in lines["| sspg"]
+    assert "| **fails** |" in lines["| sspg-fixed"] and "behind" in lines["| sspg-fixed"]
+    five = _claim_from(groups, gym.PAPER_TASKS[:5])
+    assert "| **not decided yet** |" in five  # One of the six has no cells.
+
+
+def _claim_from(groups, envs):
+    rows = [r for e in envs if (r := cmp.comparison(groups, e, "sspg", "sac", 1000))]
+    return gym._claim_table(rows, [], list(envs))
+
+
+@pytest.mark.parametrize(
+    "eager, said",
+    [
+        (None, "has not run yet"),
+        ([830, 831, 832, 833, 834], "Precision alone is comparable"),
+        ([600, 601, 602, 603, 604], "are confounded"),
+    ],
+)
+def test_the_precision_controls_reading_follows_the_clean_control(tmp_path, eager, said):
+    env = dmc100k.CONTROL_TASK
+    cells = {(env, "sac"): [830, 831, 832, 833, 834], (env, "sac-float32"): [829, 831, 833, 835, 837]}
+    if eager is not None:
+        cells[(env, "sac-float32-eager")] = eager
+    groups = _groups(tmp_path, cells)
+    rows = [r for _, a, b in dmc100k.CONTROLS if (r := cmp.comparison(groups, env, a, b, 1000))]
+    assert said in dmc100k._controls(rows)
