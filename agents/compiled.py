@@ -9,9 +9,13 @@ CPU is most of what an update of these small networks costs beyond its matmuls
 What the graph cannot do is call a `torch.Generator`, so each update's noise is drawn
 before it runs, from the same generators in the same order as the eager update draws it
 (`agents.noise.SeedNoise`), and served to it inside. Which draws an update makes is read
-once per process from one eager update on a snapshot of the learner, then the snapshot
-is restored: the run's state is untouched, so a resumed run computes what an
-uninterrupted one does. The graph is specialised on the Python values the update reads:
+once per process and per branch (`learner.noise_key()`: by default the learner's flags, the
+bools `schedule()` sets, such as TD3's `actor_turn`) from one eager update on a snapshot of
+the learner, then the snapshot is restored: the run's state is untouched, so a resumed run
+computes what an uninterrupted one does. The tape checks itself: an update whose draws differ
+from what its branch recorded (noise that varies in a way `noise_key()` does not say) gets its
+missing draws from the generators, and from then on the update runs eagerly, drawing as an
+eager run does, after one line saying why. The graph is specialised on the Python values the update reads:
 an update that branches on its step count branches on a flag that `schedule()` sets
 before it (TD3's `actor_turn`), which compiles one graph per branch; on the count itself
 it would compile one per step until the compiler gave up (then it runs eagerly).
@@ -38,16 +42,21 @@ class CompiledUpdate:
 
     def __init__(self, learner: OffPolicyLearner):
         self.learner = learner
-        self._draws: list[tuple[tuple[int, ...], torch.dtype]] | None = None
+        self._draws: dict[Any, list[tuple[tuple[int, ...], torch.dtype]]] = {}  # Per branch (`noise_key()`).
+        self.varies: str | None = None  # Why the draws cannot be taped, once seen: then the update runs eagerly.
         self.options: dict[str, Any] | None = None  # inductor's options, before the first call (a benchmark's lever).
         self._compiled = None
         self.failed: str | None = None  # Why compiling failed, once it has.
 
     def __call__(self, batch: Batch) -> dict[str, torch.Tensor]:
         learner = self.learner
-        if self._draws is None:
-            self._draws = self._read_draws(batch)
-        tape = learner.noise.draw(self._draws, learner.device)
+        if self.varies is not None:
+            return learner.update(batch)  # Eager, drawing from the generators as an eager run does.
+        key = learner.noise_key()
+        if key not in self._draws:
+            self._draws[key] = self._read_draws(batch)
+        tape = learner.noise.draw(self._draws[key], learner.device)
+        learner.noise.mismatch = None
         if self._compiled is None:
             self._compiled = torch.compile(_own_code(self._replayed), fullgraph=True, options=self.options)
         try:
@@ -68,6 +77,15 @@ class CompiledUpdate:
             return self._replayed(batch, tape)
         finally:
             learner.noise.stop_replaying()
+            if learner.noise.mismatch is not None and self.varies is None:
+                self.varies = learner.noise.mismatch
+                print(
+                    f"warning: the update's random draws differ from update to update in a way its noise_key() does "
+                    f"not say ({self.varies}); training on with the eager update (a branch the update takes should "
+                    "be a flag schedule() sets: WORKSPACE.md, 'Adding an agent').",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
     def _replayed(self, batch: Batch, tape: list[torch.Tensor]) -> dict[str, torch.Tensor]:
         """What the graph is traced from (and the eager fallback): the update, its noise served from `tape`."""

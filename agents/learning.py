@@ -197,6 +197,12 @@ class OffPolicyLearner(Learner, abc.ABC):
         graph per branch where the count would give one per step (`agents/compiled.py`).
         """
 
+    def noise_key(self) -> tuple:
+        """What varies between updates in the draws an update makes, as a compiled update keys its noise tape: by
+        default every bool flag of the learner (those `schedule()` sets, as TD3's `actor_turn`). A learner whose
+        draws vary with anything else overrides it."""
+        return tuple((name, value) for name, value in sorted(vars(self).items()) if type(value) is bool)
+
     @abc.abstractmethod
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One update of critics, actor and targets from `batch` (`[K, B, ...]`)."""

@@ -22,6 +22,7 @@ class SeedNoise(list):
         super().__init__(generators)
         self._tape: list[torch.Tensor] | None = None  # Draws to serve, in order (a compiled update's).
         self._shapes: list[tuple[tuple[int, ...], torch.dtype]] | None = None  # What was drawn, when recording.
+        self.mismatch: str | None = None  # How the last update's draws differed from its tape, if they did.
 
     @classmethod
     def derived_from(cls, generators: Sequence[torch.Generator], device: torch.device) -> SeedNoise:
@@ -29,9 +30,22 @@ class SeedNoise(list):
         return cls(derive_generators(generators, device))
 
     def normal(self, shape: Sequence[int], like: torch.Tensor) -> torch.Tensor:
-        """Standard normal noise of `shape` (`[K, ...]`) with `like`'s dtype and device."""
+        """Standard normal noise of `shape` (`[K, ...]`) with `like`'s dtype and device.
+
+        While replaying, the tape's next draw; one the tape does not have (it ran out, or its next draw is of
+        another shape) is drawn from the generators instead and noted in `mismatch`: the tape never pops past
+        its end, and the update goes on with noise of the right shape.
+        """
         if self._tape is not None:
-            return self._tape.pop(0)
+            if torch.compiler.is_compiling():  # Traced from its own branch's tape; checked where it runs eagerly.
+                return self._tape.pop(0)
+            wanted = tuple(shape)
+            if self._tape and tuple(self._tape[0].shape) == wanted and self._tape[0].dtype == like.dtype:
+                return self._tape.pop(0)
+            self.mismatch = self.mismatch or (
+                f"a draw of shape {wanted} where the tape had "
+                + (f"one of {tuple(self._tape[0].shape)}" if self._tape else "none left")
+            )
         if self._shapes is not None:
             self._shapes.append((tuple(shape), like.dtype))
         return draw_normal(self, tuple(shape), like.dtype, like.device)
@@ -51,10 +65,12 @@ class SeedNoise(list):
 
     def replaying(self, tape: list[torch.Tensor]) -> None:
         """Serves `tape`'s draws, in order, to the next calls of `normal` (a compiled update's noise)."""
-        self._tape = list(tape)
+        self._tape = list(tape)  # (`mismatch` is reset by the caller, outside a compiled graph: it is traced.)
 
     def stop_replaying(self) -> None:
-        """Draws from the generators again."""
+        """Draws from the generators again; draws the tape held but the update never asked for are a mismatch."""
+        if self._tape:
+            self.mismatch = self.mismatch or f"{len(self._tape)} draw(s) of the tape left unused"
         self._tape = None
 
 

@@ -137,3 +137,23 @@ def test_every_learner_of_a_process_gets_its_own_compiled_graph():
     for learner in learners:
         _update(learner, _batch(0))
     assert [learner.compiled.failed for learner in learners] == [None] * 9
+
+
+def test_a_tape_never_pops_past_its_end_and_says_how_the_draws_differed():
+    """An update that draws more (or other shapes, or fewer) than its tape holds gets the rest from the generators
+    and the mismatch is noted, which turns its compiled update eager with one line (`agents/compiled.py`)."""
+    from agents.noise import SeedNoise
+
+    like = torch.zeros(2)
+    noise = SeedNoise([torch.Generator().manual_seed(s) for s in (0, 1)])
+    tape = noise.draw([((2, 3), torch.float32)], torch.device("cpu"))
+    noise.replaying(tape)
+    assert torch.equal(noise.normal((2, 3), like), tape[0])
+    extra = noise.normal((2, 3), like)  # Past the tape's end: drawn, not popped from an empty list.
+    assert extra.shape == (2, 3) and noise.mismatch == "a draw of shape (2, 3) where the tape had none left"
+    noise.stop_replaying()
+    noise.mismatch = None
+    noise.replaying(noise.draw([((2, 3), torch.float32), ((2, 1), torch.float32)], torch.device("cpu")))
+    noise.normal((2, 3), like)
+    noise.stop_replaying()
+    assert noise.mismatch == "1 draw(s) of the tape left unused"
