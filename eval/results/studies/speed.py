@@ -25,7 +25,8 @@ SECTIONS = [
         "group train **1.25x** the seed-steps per second of one seed, far from 2x: the compiled update gains more "
         "for one seed (1.6x) than for five (that it took away the per-op overhead a group used to share is a "
         "reading, not a tested cause). The update is 0.65 GFLOP (FLOP counter: matmuls of forwards and "
-        "backwards); one compiled seed runs its matmuls at 37% of `torch.mm`'s rate over a whole training step, five seeds at 48%: the rest is the "
+        "backwards); one compiled seed runs its matmuls at 37% of `torch.mm`'s rate over a whole "
+        "training step, five seeds at 48%: the rest is the "
         "simulator, acting, replay and the memory-bound passes between the matmuls. The eager update at one "
         "seed reached 24%. sbx installs with `python3 -m venv /tmp/sbx && /tmp/sbx/bin/pip install "
         'sbx-rl==0.28.0 "gymnasium[mujoco]"`.',
