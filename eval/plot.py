@@ -132,6 +132,19 @@ def summary_table(groups) -> str:
 
 
 def plot(groups, out: str) -> None:
+    """Writes `curves(groups)` to `out`."""
+    import matplotlib.pyplot as plt
+
+    fig = curves(groups)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+BAND = "band: one std over seeds"  # What each curve's shaded band is, said in every panel's legend.
+
+
+def curves(groups):
+    """One panel per env: each agent's mean over seeds with a band of one standard deviation."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -152,10 +165,9 @@ def plot(groups, out: str) -> None:
         ax.set_xlabel("environment steps")
         ax.set_ylabel("evaluation return")
         ax.grid(alpha=0.3)
-        ax.legend()
+        ax.legend(title=BAND, title_fontsize="small")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -449,3 +449,21 @@ def test_an_osmesa_render_ends_without_atexit_noise(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert "Exception ignored" not in done.stderr and "cannot schedule new futures" not in done.stderr, done.stderr
+
+
+def test_the_curves_of_eval_plot_say_their_band_is_one_std(tmp_path):
+    from eval import plot
+
+    fig = plot.curves(load_groups(find_runs([str(_runs(tmp_path / "runs"))])))
+    assert [ax.get_legend().get_title().get_text() for ax in fig.axes] == ["band: one std over seeds"]
+
+
+def test_no_aggregate_says_why_in_one_readable_sentence(tmp_path):
+    """Two tasks, one whose best mean is near zero: left out, fewer than 2 remain; the line reads as a sentence."""
+    for agent in ("sspg", "sac"):
+        for seed in range(3):
+            fake_run(tmp_path / "runs", "dmc:a-run", agent, seed, [500 + seed])
+            fake_run(tmp_path / "runs", "dmc:b-run", agent, seed, [0.001 * (seed - 1)])
+    text = tables.tables(load_groups(find_runs([str(tmp_path / "runs")])), None)
+    line = next(line for line in text.splitlines() if line.startswith("No aggregate"))
+    assert line.startswith("No aggregate: fewer than 2 tasks are left. Left out of the aggregate, where dividing")
