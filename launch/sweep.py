@@ -66,8 +66,10 @@ def main(argv) -> int:
     directory = os.path.normpath(_DIR.value)
     if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
+    from launch.sweeping import leftovers
     from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
+    leftovers.clean(lambda line: print(line, flush=True))  # A killed driver's and watchdog's Ray, if any.
     if _STATUS.value:
         return _status(directory)
     try:

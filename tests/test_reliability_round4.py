@@ -467,3 +467,36 @@ def test_no_aggregate_says_why_in_one_readable_sentence(tmp_path):
     text = tables.tables(load_groups(find_runs([str(tmp_path / "runs")])), None)
     line = next(line for line in text.splitlines() if line.startswith("No aggregate"))
     assert line.startswith("No aggregate: fewer than 2 tasks are left. Left out of the aggregate, where dividing")
+
+
+def test_a_ray_left_by_a_killed_driver_and_watchdog_is_ended_by_the_next_sweep_or_status(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    from launch.sweeping import leftovers
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # A driver that is gone: its pid no longer runs.
+    orphan = tempfile.mkdtemp(prefix=leftovers.PREFIX)
+    live = tempfile.mkdtemp(prefix=leftovers.PREFIX)
+    for folder, pid in ((orphan, dead.pid), (live, os.getpid())):
+        with open(os.path.join(folder, leftovers.DRIVER_FILE), "w") as f:
+            f.write(f"{pid}\n")
+    # A stand-in for Ray's agents: a process whose command line names the folder, as theirs do.
+    agent = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", os.path.join(orphan, "ray")])
+    said = []
+    try:
+        leftovers.clean(said.append)
+        assert agent.wait(timeout=30) is not None  # Ended.
+        assert not os.path.exists(orphan) and os.path.exists(live)  # A live driver's Ray is left alone.
+        assert (
+            len(said) == 1 and orphan in said[0] and f"(pid {agent.pid})" in said[0] and "ended and removed" in said[0]
+        )
+    finally:
+        agent.kill()
+        import shutil
+
+        shutil.rmtree(live, ignore_errors=True)
+        shutil.rmtree(orphan, ignore_errors=True)

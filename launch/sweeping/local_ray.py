@@ -74,8 +74,12 @@ class LocalRay:
     def __enter__(self):
         import ray
 
+        from launch.sweeping import leftovers
+
         self.private_dir = _private_dir()
         self.temp_dir = os.path.join(self.private_dir, "ray")
+        with open(os.path.join(self.private_dir, leftovers.DRIVER_FILE), "w") as f:
+            f.write(f"{os.getpid()}\n")  # How a later sweep tells a leftover (its driver gone) from a live one.
         self._watchdog = subprocess.Popen(
             [sys.executable, "-m", "launch.sweeping.ray_watchdog", str(os.getpid()), self.private_dir],
             stdin=subprocess.PIPE,

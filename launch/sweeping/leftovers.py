@@ -1,0 +1,91 @@
+"""What a sweep's local Ray left behind when its driver and its watchdog were both killed: found and ended.
+
+Each local Ray writes `driver.pid` in its private folder (`local_ray.LocalRay`). A folder of this
+user's whose driver is gone, with no watchdog left to clean it, is a leftover: its processes (those
+whose command line names the folder: Ray's GCS, raylet, agents and workers) get SIGTERM, then SIGKILL,
+and the folder is removed. `launch/sweep.py` does this before it starts a Ray, and `--status` too.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import shutil
+import tempfile
+import time
+
+DRIVER_FILE = "driver.pid"
+PREFIX = "sweep-ray-"
+GRACE = 5.0  # Seconds between SIGTERM and SIGKILL.
+
+
+def _folders() -> list[str]:
+    parents = {tempfile.gettempdir(), "/tmp"}
+    found = [d for p in parents for d in glob.glob(os.path.join(p, f"{PREFIX}*"))]
+    return sorted({d for d in found if os.path.isdir(d) and os.stat(d).st_uid == os.getuid()})
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def orphans() -> list[str]:
+    """This user's sweep-Ray folders whose driver is no longer running."""
+    out = []
+    for folder in _folders():
+        try:
+            with open(os.path.join(folder, DRIVER_FILE)) as f:
+                pid = int(f.read().strip())
+        except (OSError, ValueError):
+            continue  # Written by a Ray still starting, or an older driver: not judged.
+        if not _alive(pid):
+            out.append(folder)
+    return out
+
+
+def end(folder: str) -> list[str]:
+    """Ends every process of this user whose command line names `folder`, removes it; returns what was ended."""
+    import psutil
+
+    found = []
+    for process in psutil.process_iter(["pid", "cmdline", "uids", "name"]):
+        try:
+            if process.info["uids"] and process.info["uids"].real != os.getuid():
+                continue
+            if any(folder in part for part in process.info["cmdline"] or ()):
+                found.append(process)
+        except (psutil.Error, TypeError):
+            continue
+    for process in found:
+        try:
+            process.terminate()
+        except psutil.Error:
+            pass
+    deadline = time.monotonic() + GRACE
+    while any(p.is_running() and p.status() != psutil.STATUS_ZOMBIE for p in found) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    for process in found:
+        try:
+            if process.is_running():
+                process.kill()
+        except psutil.Error:
+            pass
+    shutil.rmtree(folder, ignore_errors=True)
+    return [f"{(p.info['name'] or '?')} (pid {p.info['pid']})" for p in found]
+
+
+def clean(say) -> None:
+    """Ends what each orphaned folder's Ray left, saying in one line per folder what it ended."""
+    for folder in orphans():
+        ended = end(folder)
+        say(
+            f"note: a sweep's Ray whose driver and watchdog were killed left {folder}"
+            + (f" and {', '.join(ended)}" if ended else "")
+            + ": ended and removed."
+        )
