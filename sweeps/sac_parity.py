@@ -21,6 +21,8 @@ evidence alone: the claim tables rest on the shipped protocol.
 
 from ml_collections import config_dict
 
+from sweeps.gym100k import get_config as gym100k  # Its protocol is this study's, by construction.
+
 ARMS = {
     "sac-no-warmup-updates": {"config": "sac", "overrides": {"agent": {"min_replay": 10_000}}},
     "sac-half-entropy": {"config": "sac", "overrides": {"agent": {"target_entropy_scale": 0.5}}},
@@ -30,7 +32,8 @@ ARMS = {
 
 def get_config():
     sweep = config_dict.ConfigDict()
-    sweep.base = "configs/walker2d.py"  # As gym100k: every Gym config is base.make with its env.
+    protocol = gym100k()
+    sweep.base = protocol.base  # As gym100k: every Gym config is base.make with its env.
     sweep.envs = ("gym:Hopper-v5", "gym:Hopper-v4")
     sweep.agents = (*ARMS, "sac")
     sweep.arms = ARMS
@@ -38,11 +41,5 @@ def get_config():
     sweep.exclude = (("gym:Hopper-v5", "sac"), *(("gym:Hopper-v4", arm) for arm in ARMS))
     sweep.seeds = (0, 1, 2, 3, 4)
     sweep.seeds_per_cell = 5
-    sweep.overrides = {  # gym100k's, unchanged.
-        "num_steps": 100_000,
-        "eval_every": 10_000,
-        "eval_episodes": 10,
-        "checkpoint_every": 10_000,
-        "precision": "float32",
-    }
+    sweep.overrides = protocol.overrides.to_dict()  # gym100k's, unchanged.
     return sweep
