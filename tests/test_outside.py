@@ -60,6 +60,19 @@ TASK_PATH = "my_pkg.tasks:swingup"
 
 @pytest.fixture
 def plugins(tmp_path):
+    """The package, and the agent registry as it was after the test (an agent imported by path stays known to its
+    process, which other tests in it must not see)."""
+    from agents import registry
+
+    before = (dict(registry._FROM_PATHS), dict(registry._LEARNERS))
+    yield _package(tmp_path)
+    registry._FROM_PATHS.clear()
+    registry._FROM_PATHS.update(before[0])
+    registry._LEARNERS.clear()
+    registry._LEARNERS.update(before[1])
+
+
+def _package(tmp_path):
     package = tmp_path / "plugins" / "my_pkg"
     package.mkdir(parents=True)
     (package / "__init__.py").write_text("")

@@ -311,6 +311,7 @@ def _planted(tmp_path):
     return tmp_path / "cwd", mark
 
 
+@pytest.mark.xdist_group("ray")  # With the other Ray tests: another sweep's folder would be counted as this one's.
 def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray_stays_private(tmp_path):
     import glob
     import os
@@ -340,6 +341,7 @@ def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray
     assert not (set(found()) & set(modes))  # Removed when the sweep ended.
 
 
+@pytest.mark.xdist_group("ray")
 def test_a_sweep_whose_lock_file_is_unlinked_stops_its_cells_in_one_line(tmp_path):
     import os
     import sys

@@ -130,7 +130,11 @@ def test_the_table_holds_the_numbers_of_the_csvs(smoke_sweep, tmp_path):
             )
             mean, iqm = _by_hand(finals[env, agent])
             section = table[table.index(f"### {env} at 300 steps") :]
-            row = re.search(rf"\| {agent} \| 2 \| (\S+) \[(\S+), (\S+)\] \| (\S+) \[", section)
+            # Two seeds: the row says its interval spans their values (a bootstrap of two can do no more).
+            row = re.search(
+                rf"\| {agent} \| 2 \(the interval spans its 2 seeds' values\) \| (\S+) \[(\S+), (\S+)\] \| (\S+) \[",
+                section,
+            )
             assert row, section
             assert float(row.group(1)) == pytest.approx(mean, rel=5e-3, abs=1e-3)
             assert float(row.group(2)) <= float(row.group(1)) <= float(row.group(3))
@@ -276,7 +280,7 @@ def test_a_cell_failing_on_a_user_error_is_reported_once_and_the_others_complete
     done = _sweep(f"--sweep={sweep}", f"--dir={directory}", "--max_retries=1")
     assert done.returncode == 1, done.stdout + done.stderr
     assert "failed dmc:cartpole-swingup sspg seed 1: " in done.stdout and "retries" not in done.stdout
-    assert "Could not write checkpoint" in done.stdout
+    assert "checkpoints is a file, not a folder" in done.stdout  # Found at the start (round 4), not at the first save.
     assert f"log: {os.path.join(bad, 'log.txt')}" in done.stdout
     assert open(os.path.join(bad, "log.txt")).read().count("--- cell started") == 1
     assert os.path.exists(os.path.join(_cell(directory, "dmc:cartpole-swingup", "sspg", 0), "cell.json"))

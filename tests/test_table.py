@@ -93,7 +93,7 @@ def test_a_verdict_the_evaluations_before_the_budget_do_not_share_is_named_with_
         fake_run(runs, "dmc:b-run", "sspg", seed, [500 + seed] * 4)
     text = table.reading(load_groups(find_runs([str(runs)])), 4000, "sac")
     a_run = next(line for line in text.splitlines() if line.startswith("| a-run"))
-    assert "**ahead** | 2k behind, -4.0 [" in a_run and "; 3k comparable, +0.0 [" in a_run, a_run
+    assert "**ahead** | 2k behind, -4 [" in a_run and "; 3k comparable, +0.0 [" in a_run, a_run  # Decimals by margin.
     assert next(line for line in text.splitlines() if line.startswith("| b-run")).endswith("**ahead** | steady | - |")
 
 

@@ -98,7 +98,7 @@ def test_a_verdict_that_flips_between_evaluations_is_unsteady_with_their_numbers
     assert flip.verdict.word == "ahead" and not flip.steady
     assert [(s, v.word) for s, v in flip.before] == [(1000, "behind"), (2000, "comparable")]
     row = cmp.table([flip]).splitlines()[-1]
-    assert "| **ahead** | 1k behind, -50 [" in row and "; 2k comparable, +0 [" in row
+    assert "| **ahead** | 1k behind, -50 [" in row and "; 2k comparable, +0.0 [" in row  # Under 1 keeps a decimal.
     steady = cmp.comparison(groups, "dmc:a-run", "held", "sac", 3000)
     assert steady.steady and cmp.table([steady]).splitlines()[-1].endswith("| **ahead** | steady | - |")
 
