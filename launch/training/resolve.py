@@ -106,7 +106,7 @@ def _check_cuda(device: str) -> None:
     if torch.version.cuda is None:
         raise ConfigError(
             f"device={device!r} but this torch ({torch.__version__}) is a CPU build: install a CUDA build of torch "
-            "(see README, 'On a GPU'), or use --config.device=cpu."
+            "(see docs/usage.md, 'On a GPU'), or use --config.device=cpu."
         )
     if not torch.cuda.is_available():
         raise ConfigError(f"device={device!r} but torch sees no CUDA device here; use --config.device=cpu.")
@@ -319,7 +319,7 @@ def warnings(cfg: dict[str, Any], fresh: bool) -> list[str]:
         said.append(
             f"warning: start_steps ({cfg['start_steps']}) >= num_steps ({cfg['num_steps']}): every action of "
             "this run is random and its policy never acts in training; for a short trial lower "
-            "--config.start_steps, and --config.eval_episodes (README: a first short run)."
+            "--config.start_steps, and --config.eval_episodes (README: a first run of a few minutes)."
         )
     cores = os.cpu_count() or 1
     if cfg["threads"] > cores:
