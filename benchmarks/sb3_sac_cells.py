@@ -17,7 +17,10 @@ It writes the layout of a sweep's cell, `<dir>/<env>/sb3-sac/seeds0-4/seed<k>/` 
 Resuming is by seed: a seed whose `eval.csv` reaches the budget (`done` in its folder) is kept, a
 partial one is started again from step 0 (SB3's replay is a pickle, and we unpickle nothing).
 
-What it costs. Measured from the first cell: see `SECONDS_PER_SEED` below.
+What it costs. Measured from the first cell, Hopper-v5, seed 0 (in progress when this was written): 47.5
+steps a second once updates begin (steps 10k to 37k in 573 s on its own clock), the first 10k random steps in
+5 s, one thread on a 2-core AMD EPYC with a cell of ours on the other core: about 35 minutes a seed, about 3
+hours a cell of 5 seeds. Each cell's `cell.json` records its seconds per seed when it finishes.
 """
 
 from __future__ import annotations
@@ -38,7 +41,6 @@ from launch.sweeping.machine import machine  # noqa: E402
 
 ARM = "sb3-sac"
 DONE = "done"  # A seed that reached its budget.
-SECONDS_PER_SEED = None  # Filled in from the first cell's cell.json (see the docstring).
 
 
 def seed_dir(directory: str, env: str, seeds: list[int], seed: int) -> str:
