@@ -126,7 +126,8 @@ def _words(parity, effects, v4, simba) -> str:
         bullets.append(f"- Parity with SB3 not yet measured on {', '.join(t.split(':')[-1] for t in missing)}.")
     ahead = [r for r in effects if r.verdict.word == "ahead"]
     for r in effects:
-        bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: **{r.verdict.word}**, {r.verdict.shown()}.")
+        steady = "" if r.steady else " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in r.before) + ")"
+        bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: **{r.verdict.word}**, {r.verdict.shown()}{steady}.")
     if ahead:
         bullets.append(
             "- A change ahead by its interval is a candidate cause of the gap, not a recommendation: it is run on "
