@@ -276,11 +276,11 @@ def test_sighup_stops_a_run_with_a_checkpoint(tmp_path):
 # --- Locks that hold when their file is unlinked; sweep workers that import only the project; a private Ray --------
 
 
-def _started(args, cwd, until, timeout=180):
+def _started(args, cwd, until, timeout=180, env=None):
     import subprocess
     import time
 
-    proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.time() + timeout
     while not until() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.5)
@@ -311,17 +311,20 @@ def _planted(tmp_path):
     return tmp_path / "cwd", mark
 
 
-@pytest.mark.xdist_group("ray")  # With the other Ray tests: another sweep's folder would be counted as this one's.
+@pytest.mark.xdist_group("ray")  # With the other Ray tests, which start Rays of their own.
 def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray_stays_private(tmp_path):
     import glob
     import os
+    import shutil
     import stat
     import sys
     import tempfile
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     cwd, mark = _planted(tmp_path)
-    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "sweep-ray-*")) + glob.glob("/tmp/sweep-ray-*"))
+    # The sweep's own temporary directory (short, for Ray's socket paths): a sweep that another test runs
+    # beside this one makes its Ray folder elsewhere, so every folder found here is this sweep's.
+    temp = tempfile.mkdtemp(prefix="t", dir="/tmp")
     args = [
         sys.executable,
         os.path.join(root, "launch", "sweep.py"),
@@ -331,14 +334,16 @@ def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray
         "--sweep.seeds=(0,)",
         "--dir=out",  # Relative: the cells chdir to the sweep's folder, where the planted package sits.
     ]
-    found = lambda: set(glob.glob(os.path.join(tempfile.gettempdir(), "sweep-ray-*"))) - before  # noqa: E731
-    proc = _started(args, cwd, lambda: bool(found()) and (cwd / "out" / "dmc_cartpole-swingup").exists())
+    found = lambda: set(glob.glob(os.path.join(temp, "sweep-ray-*")))  # noqa: E731
+    started = lambda: bool(found()) and (cwd / "out" / "dmc_cartpole-swingup").exists()  # noqa: E731
+    proc = _started(args, cwd, started, env={**os.environ, "TMPDIR": temp})
     modes = {d: stat.S_IMODE(os.stat(d).st_mode) for d in found() if os.path.isdir(d)}
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, out + err
     assert not mark.exists()  # No cell imported the planted package.
     assert modes and all(mode == 0o700 for mode in modes.values()), modes  # Ray's own 0777 folders sit inside.
     assert not (set(found()) & set(modes))  # Removed when the sweep ended.
+    shutil.rmtree(temp)  # Torch's compile cache sits there too.
 
 
 @pytest.mark.xdist_group("ray")
