@@ -12,10 +12,9 @@ render, a sweep's cells) resolves it from the config alone, given the same `PYTH
 from __future__ import annotations
 
 import importlib
-import os
-import sys
 from typing import Any
 
+import import_paths
 from agents.config import AgentConfig, AgentConfigError
 
 AGENTS: dict[str, str] = {
@@ -37,36 +36,13 @@ def _load(reference: str):
 
 def is_path(name) -> bool:
     """Whether `name` is an import path (`module:Attribute`) rather than a built-in agent's name."""
-    return isinstance(name, str) and ":" in name and name not in AGENTS
-
-
-def import_path(path: str, what: str):
-    """The object `module:attribute` names, imported now.
-
-    Raises:
-      ImportError: one line naming the path and the `PYTHONPATH` it was looked up on.
-    """
-    module_name, _, attribute = path.partition(":")
-    where = os.environ.get("PYTHONPATH", "") or "(empty)"
-    try:
-        module = importlib.import_module(module_name)
-    except Exception as error:  # noqa: BLE001 - the module's own code may raise anything: one line for all.
-        raise ImportError(
-            f"{what} {path!r}: module {module_name!r} cannot be imported ({type(error).__name__}: {error}); looked "
-            f"up on PYTHONPATH={where} and sys.path ({', '.join(sys.path[:3])}, ...): add its folder to PYTHONPATH."
-        ) from None
-    found = module
-    for part in attribute.split("."):
-        found = getattr(found, part, None)
-        if found is None:
-            raise ImportError(f"{what} {path!r}: {module_name} has no {attribute!r} (found in {module.__file__}).")
-    return found
+    return import_paths.is_import_path(name) and name not in AGENTS
 
 
 def _from_path(path: str) -> type[AgentConfig]:
     if path not in _FROM_PATHS:
         try:
-            found = import_path(path, "agent.name")
+            found = import_paths.resolve(path, "agent.name")
         except ImportError as error:
             raise AgentConfigError(str(error)) from None
         cls = found if isinstance(found, type) and issubclass(found, AgentConfig) else getattr(found, "CONFIG", None)

@@ -17,6 +17,7 @@ import functools
 import inspect
 import re
 
+import import_paths
 from environments.base import TaskEnvironment
 
 FAMILIES = ("dmc", "gym")
@@ -115,10 +116,8 @@ def make(
 def _from_path(path: str, seed: int, action_repeat: int, time_limit: int | None) -> TaskEnvironment:
     """The task an import path names: a dm_control suite-style factory, or a Gymnasium environment (its class or a
     function returning one), registered with Gymnasium as `outside/module.Name`."""
-    from agents.registry import import_path
-
     try:
-        found = import_path(path, "env")
+        found = import_paths.resolve(path, "env")
     except ImportError as error:
         raise ValueError(str(error)) from None
     try:

@@ -29,8 +29,11 @@ RUN = os.path.join(ROOT, "launch", "run.py")
         (("tensorboard",), "loggers must include 'csv'"),
         (("csv", "csv"), "loggers holds duplicates"),
         ("csv", "loggers must be a tuple of names"),
-        (("csv", "no_such_pkg.mod:Logger"), "loggers: 'no_such_pkg.mod:Logger': module 'no_such_pkg.mod' cannot be"),
-        (("csv", "launch.loggers.csv:Nope"), "loggers: 'launch.loggers.csv:Nope': module 'launch.loggers.csv' has no"),
+        (
+            ("csv", "no_such_pkg.mod:Logger"),
+            "loggers 'no_such_pkg.mod:Logger': module 'no_such_pkg.mod' cannot be imported",
+        ),
+        (("csv", "launch.loggers.csv:Nope"), "loggers 'launch.loggers.csv:Nope': launch.loggers.csv has no 'Nope'"),
         (("csv", "launch.loggers.csv:read_rows"), "loggers: 'launch.loggers.csv:read_rows' is not a Logger class"),
     ],
 )

@@ -10,12 +10,12 @@ So a logger only appends, and each step reaches it once.
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import import_paths
 from launch.loggers.base import STREAMS, LogContext, Logger
 from launch.loggers.csv import ForeignMetricsFile
 from launch.loggers.dispatcher import Dispatcher
@@ -43,18 +43,15 @@ def logger_class(name: str) -> type[Logger]:
       LoggerError: no such module or class, or not a `Logger`.
     """
     reference = LOGGERS.get(name, name)
-    module, _, cls = reference.partition(":")
-    if not cls:
+    if not import_paths.is_import_path(reference):
         raise LoggerError(
             f"loggers: {name!r} is not a logger; the loggers are {', '.join(LOGGERS)}, or an import path "
             "'package.module:Class' of your own"
         )
     try:
-        found = getattr(importlib.import_module(module), cls)
+        found = import_paths.resolve(reference, "loggers")
     except ImportError as error:
-        raise LoggerError(f"loggers: {name!r}: module {module!r} cannot be imported ({error})") from None
-    except AttributeError:
-        raise LoggerError(f"loggers: {name!r}: module {module!r} has no {cls!r}") from None
+        raise LoggerError(str(error)) from None
     if not (isinstance(found, type) and issubclass(found, Logger)):
         raise LoggerError(f"loggers: {name!r} is not a Logger class (launch/loggers/base.py)")
     return found
