@@ -13,6 +13,9 @@ is one change from it:
 - `sac-torch-init`: PyTorch's default `nn.Linear` initialisation (`agent.init='torch'`), as SB3 and
   CleanRL; ours is Xavier-uniform with zero biases.
 - `sac` on Hopper-v4, to set beside SimbaV2's v4 figure without the version in between.
+- On Walker2d-v5, the arms that came out ahead of `sac` on Hopper-v5 by their interval (`CONFIRM`:
+  `sac-no-warmup-updates`, +645 [+73, +1405] at 100k), before anything is recommended from one task.
+  `sac` on Walker2d-v5 is gym100k's committed cell, as on Hopper-v5.
 
 The peer, Stable-Baselines3's SAC on the same protocol (`sb3-sac`, Hopper-v5 and Walker2d-v5), is
 written into the same folder by `benchmarks/sb3_sac_cells.py`. No default changes on this study's
@@ -30,15 +33,24 @@ ARMS = {
 }
 
 
+# Run on Walker2d-v5 too: the arms ahead of `sac` on Hopper-v5 (a finding needs a second task before it is a cause).
+CONFIRM = ("sac-no-warmup-updates",)
+
+
 def get_config():
     sweep = config_dict.ConfigDict()
     protocol = gym100k()
     sweep.base = protocol.base  # As gym100k: every Gym config is base.make with its env.
-    sweep.envs = ("gym:Hopper-v5", "gym:Hopper-v4")
+    sweep.envs = ("gym:Hopper-v5", "gym:Hopper-v4", "gym:Walker2d-v5")
     sweep.agents = (*ARMS, "sac")
     sweep.arms = ARMS
-    # sac on Hopper-v5 is gym100k's cell; on v4 only sac runs.
-    sweep.exclude = (("gym:Hopper-v5", "sac"), *(("gym:Hopper-v4", arm) for arm in ARMS))
+    # sac on Hopper-v5 and Walker2d-v5 is gym100k's cell; on v4 only sac runs; on Walker2d-v5 the arms to confirm.
+    sweep.exclude = (
+        ("gym:Hopper-v5", "sac"),
+        ("gym:Walker2d-v5", "sac"),
+        *(("gym:Hopper-v4", arm) for arm in ARMS),
+        *(("gym:Walker2d-v5", arm) for arm in ARMS if arm not in CONFIRM),
+    )
     sweep.seeds = (0, 1, 2, 3, 4)
     sweep.seeds_per_cell = 5
     sweep.overrides = protocol.overrides.to_dict()  # gym100k's, unchanged.

@@ -69,3 +69,34 @@ def test_the_precision_controls_reading_follows_the_clean_control(tmp_path, eage
     groups = _groups(tmp_path, cells)
     rows = [r for _, a, b in dmc100k.CONTROLS if (r := cmp.comparison(groups, env, a, b, 1000))]
     assert said in dmc100k._controls(rows)
+
+
+@pytest.mark.parametrize(
+    "walker, said",
+    [
+        (None, "its Walker2d-v5 cell has not reached 100k yet; until it does, one task's finding, not a cause."),
+        ([900, 910, 920, 930, 940], "on Walker2d-v5 **ahead**"),
+        ([500, 505, 510, 515, 520], "Not ahead on both tasks: not shown to be a cause of the gap."),
+    ],
+)
+def test_an_arm_ahead_on_hopper_is_called_a_cause_only_once_walker2d_agrees(tmp_path, walker, said):
+    from eval.results.reference import Published
+    from eval.results.studies import sac_parity
+
+    step = sac_parity.STEP
+    cells = {
+        ("gym:Hopper-v5", "sac"): [500, 505, 510, 515, 520],
+        ("gym:Hopper-v5", "sac-no-warmup-updates"): [1200, 1210, 1220, 1230, 1240],
+        ("gym:Walker2d-v5", "sac"): [500, 505, 510, 515, 520],
+    }
+    if walker:
+        cells[("gym:Walker2d-v5", "sac-no-warmup-updates")] = walker
+    groups = _groups(tmp_path, cells, step=step)
+    hopper = cmp.comparison(groups, "gym:Hopper-v5", "sac-no-warmup-updates", "sac", step)
+    second = cmp.comparison(groups, "gym:Walker2d-v5", "sac-no-warmup-updates", "sac", step)
+    simba = Published("sac v4", "SimbaV2", step, {"gym:Hopper-v5": (1103.0, None), "gym:Walker2d-v5": (690.0, None)})
+    text = sac_parity._second_task(hopper, second, simba, groups)
+    assert said in text
+    assert ("explains at least part of the gap" in text) == (walker is not None and walker[0] > 800)
+    if walker:  # Each task's mean beside SimbaV2's figure.
+        assert "Hopper-v5 1220 against 1103 (ours above it)" in text and "Walker2d-v5" in text

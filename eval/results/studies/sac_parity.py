@@ -1,10 +1,12 @@
 """Is our SAC a good SAC? A peer on our protocol, and each difference from the field's SAC alone.
 
-Cells: `sweeps/sac_parity.py` (three one-change arms on Hopper-v5, `sac` on Hopper-v4) and
+Cells: `sweeps/sac_parity.py` (three one-change arms on Hopper-v5, `sac` on Hopper-v4, the arms ahead on
+Hopper-v5 again on Walker2d-v5) and
 `benchmarks/sb3_sac_cells.py` (Stable-Baselines3's SAC, `sb3-sac`, on Hopper-v5 and Walker2d-v5), all in
 `benchmarks/results/sac_parity/`; `sac` on v5 is gym100k's committed cell (the same protocol). Questions:
 ours against SB3's per task (parity by the margin rule, SB3's mean the baseline); each arm against `sac`
-on Hopper-v5; `sac` on Hopper-v4 against SimbaV2's v4 figure. No default changes on this evidence alone.
+on Hopper-v5, and on Walker2d-v5 where it was ahead on Hopper; `sac` on Hopper-v4 against SimbaV2's v4
+figure. No default changes on this evidence alone.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ ARMS = {  # arm -> the one difference from `sac` it tests
     "sac-half-entropy": "target entropy -|A|/2 (jaxrl)",
     "sac-torch-init": "PyTorch's nn.Linear initialisation (SB3, CleanRL)",
 }
-V4, V5 = "gym:Hopper-v4", "gym:Hopper-v5"
+V4, V5, WALKER = "gym:Hopper-v4", "gym:Hopper-v5", "gym:Walker2d-v5"
 REFERENCE = "eval/results/references/gym.json"
 
 PROTOCOL = """\
@@ -42,6 +44,8 @@ PROTOCOL = """\
   (`benchmarks/sb3_sac_cells.py`).
 - The arms, each one change from `sac` as shipped: {arms}.
 - `sac` on Hopper-v4 sets our SAC beside SimbaV2's v4 figure without the version in between.
+- An arm ahead of `sac` on Hopper-v5 by its interval runs on Walker2d-v5 too (`CONFIRM` in the sweep file)
+  before this page calls it a cause of the gap.
 - Verdicts: the margin rule (10% of the baseline's mean); see [verdicts](verdicts.md). No default changes
   here: the claim tables rest on the shipped protocol.
 - Run: `python launch/sweep.py --sweep=sweeps/sac_parity.py --dir=benchmarks/results/sac_parity` and
@@ -73,12 +77,13 @@ def build() -> Study:
     reference = load_reference(REFERENCE)
     parity = [r for e in PEER_TASKS if (r := cmp.comparison(groups, e, "sac", PEER, STEP))]
     effects = [r for a in ARMS if (r := cmp.comparison(groups, V5, a, "sac", STEP))]
+    confirmed = {r.arm: r for a in ARMS if (r := cmp.comparison(groups, WALKER, a, "sac", STEP))}
     v4 = at(groups.get((V4, "sac"), []), STEP)
     simba = next((p for p in reference.published if p.step == STEP and V5 in p.scores and "v4" in p.agent), None)
     os.makedirs(PAGES, exist_ok=True)
     figure(groups, os.path.join(PAGES, f"{NAME}.png"), None, STEP)
     machines = machines_table([c.workdir for c in cells] + _peer_cells())
-    words = _words(parity, effects, v4, simba)
+    words = _words(parity, effects, confirmed, v4, simba, groups)
     body = [
         "## Protocol\n",
         protocol,
@@ -89,8 +94,8 @@ def build() -> Study:
         "## Ours against Stable-Baselines3's SAC\n",
         "`sac - sb3-sac`, SB3's mean the baseline of the margin:\n",
         cmp.table(parity) or "No task has both yet.\n",
-        "## Each difference alone, on Hopper-v5\n",
-        cmp.table(effects) or "No arm has reached 100k yet.\n",
+        "## Each difference alone, on Hopper-v5 (and on Walker2d-v5 where Hopper found one ahead)\n",
+        cmp.table(effects + list(confirmed.values())) or "No arm has reached 100k yet.\n",
         "## Hopper-v4 against SimbaV2's v4 figure\n",
         _v4_line(v4, simba),
         "## Each task\n",
@@ -110,12 +115,38 @@ def _v4_line(v4: np.ndarray, simba) -> str:
     return f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds): {where(v4, figure_, single=False)}.\n"
 
 
-def _words(parity, effects, v4, simba) -> str:
+def _second_task(hopper, walker, simba, groups) -> str:
+    """What Walker2d-v5 says of an arm ahead on Hopper-v5, and where its means stand against SimbaV2's figures."""
+    if walker is None:
+        return "its Walker2d-v5 cell has not reached 100k yet; until it does, one task's finding, not a cause."
+    both = walker.verdict.word == "ahead"
+    said = f"on Walker2d-v5 **{walker.verdict.word}**, {walker.verdict.shown()}"
+    if not walker.steady:
+        said += " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in walker.before) + ")"
+    if simba:
+        against = []
+        for env in (V5, WALKER):
+            values = at(groups.get((env, hopper.arm), []), STEP)
+            if env in simba.scores and len(values):
+                figure_, place = simba.scores[env][0], where(values, simba.scores[env][0], single=False)
+                against.append(f"{env.split(':')[-1]} {values.mean():.0f} against {figure_:.0f} ({place})")
+        said += "; its means against SimbaV2's v4 SAC: " + ", ".join(against)
+    if both:
+        return (
+            said + ". Ahead on both tasks: this difference explains at least part of the gap; a change of default is "
+            "a separate decision (none changes here)."
+        )
+    return said + ". Not ahead on both tasks: not shown to be a cause of the gap."
+
+
+def _words(parity, effects, confirmed, v4, simba, groups) -> str:
     """The verdict in words, one bullet a finding, each from its rows."""
     bullets = []
     for r in parity:
-        if r.verdict.word in ("comparable", "ahead"):
-            said = f"parity with SB3 by the margin ({r.verdict.word})"
+        if r.verdict.word == "comparable":
+            said = "parity with SB3 by the margin (comparable)"
+        elif r.verdict.word == "ahead":
+            said = f"ours ahead of SB3 by {r.verdict.difference:.0f}"
         elif r.verdict.word == "behind":
             said = f"ours falls short of SB3 by {-r.verdict.difference:.0f} ({r.verdict.shown()})"
         else:
@@ -128,15 +159,12 @@ def _words(parity, effects, v4, simba) -> str:
     for r in effects:
         steady = "" if r.steady else " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in r.before) + ")"
         bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: **{r.verdict.word}**, {r.verdict.shown()}{steady}.")
-    if ahead:
-        bullets.append(
-            "- A change ahead by its interval is a candidate cause of the gap, not a recommendation: it is run on "
-            "Walker2d-v5 before this page recommends it (" + ", ".join(f"`{r.arm}`" for r in ahead) + ")."
-        )
-    elif len(effects) == len(ARMS):
-        bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
-    else:
+    for r in ahead:
+        bullets.append(f"- `{r.arm}` (ahead on Hopper-v5): {_second_task(r, confirmed.get(r.arm), simba, groups)}")
+    if len(effects) < len(ARMS):
         bullets.append(f"- {len(ARMS) - len(effects)} of the {len(ARMS)} one-change arms have not reached 100k yet.")
+    elif not ahead:
+        bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
     if len(v4) and simba:
         bullets.append(f"- Hopper-v4: {_v4_line(v4, simba).strip()}")
     return "\n".join(bullets) + "\n"
