@@ -404,13 +404,18 @@ def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
     import os
     import signal
     import sys
+    import time
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     run = _checkpointed(tmp_path, steps=200)
     out = tmp_path / "v.mp4"
-    args = [sys.executable, "eval/render.py", "--ckpt", str(run), "--out", str(out), "--episodes", "50"]
+    # Far more frames than the render reaches before the signal: ffmpeg holds back what it encodes (the file
+    # stays small for most of a short render), so waiting on its size raced the render's end.
+    args = [sys.executable, "eval/render.py", "--ckpt", str(run), "--out", str(out), "--episodes", "1000"]
     partial = tmp_path / ".v.mp4.partial.mp4"
-    proc = _started(args, root, lambda: partial.exists() and partial.stat().st_size > 1000)
+    proc = _started(args, root, lambda: partial.exists())
+    time.sleep(1.0)  # Frames under way.
+    assert proc.poll() is None, "the render ended before the signal: give it more episodes"
     proc.send_signal(getattr(signal, how))
     _, err = proc.communicate(timeout=120)
     assert not out.exists()  # Neither a 48-byte stub nor a partial video under the final name.
