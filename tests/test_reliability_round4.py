@@ -335,9 +335,17 @@ def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray
         "--dir=out",  # Relative: the cells chdir to the sweep's folder, where the planted package sits.
     ]
     found = lambda: set(glob.glob(os.path.join(temp, "sweep-ray-*")))  # noqa: E731
-    started = lambda: bool(found()) and (cwd / "out" / "dmc_cartpole-swingup").exists()  # noqa: E731
+    modes = {}
+
+    def started() -> bool:  # Each poll reads the modes, so a sweep that ends quickly is still seen.
+        for d in found():
+            try:
+                modes[d] = stat.S_IMODE(os.stat(d).st_mode)
+            except FileNotFoundError:
+                pass
+        return bool(modes) and (cwd / "out" / "dmc_cartpole-swingup").exists()
+
     proc = _started(args, cwd, started, env={**os.environ, "TMPDIR": temp})
-    modes = {d: stat.S_IMODE(os.stat(d).st_mode) for d in found() if os.path.isdir(d)}
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, out + err
     assert not mark.exists()  # No cell imported the planted package.
