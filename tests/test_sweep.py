@@ -83,6 +83,8 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
                     record = json.load(f)
                 assert record["steps"] == 300 and record["cpu"] == cpu()  # Its seconds name their machine.
                 assert record["torch"] == torch.__version__ and record["threads"] >= 1
+                # At the driver's priority, not Ray's default 15: a niced cell gives way to anything beside it.
+                assert record["niceness"] == os.nice(0)
                 with open(os.path.join(cell, "config.json")) as f:
                     config = json.load(f)
                 assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)

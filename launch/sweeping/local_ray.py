@@ -18,6 +18,11 @@ kept; and, when the driver is killed (SIGKILL, the OOM killer), Ray's agents
   driver's descendants while it lives; when the driver ends, however it ends (its end of a pipe
   closes), the watchdog stops the ones still running and removes the folder.
 
+- Cells run at the driver's priority: Ray starts its workers at niceness 15 by default, so a sweep's
+  cells gave way to anything else on the machine (a test run, another job beside the sweep) and took
+  several times longer; here its `worker_niceness` is 0, and `nice python launch/sweep.py ...` still
+  lowers them all, as the driver's niceness is inherited.
+
 Ray's servers still listen on every interface: Ray 2.60 has no setting to bind them to the
 loopback address. Each of them checks the sweep's token.
 """
@@ -95,9 +100,9 @@ class LocalRay:
             # ERROR: Ray's start-up notes (the token authentication it turned on, "Started a local Ray
             # instance") are not the sweep's output.
             with in_project_root():
-                ray.init(
-                    num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **self._init_kwargs
-                )
+                kwargs = dict(self._init_kwargs)
+                kwargs["_system_config"] = {"worker_niceness": 0, **kwargs.get("_system_config", {})}
+                ray.init(num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **kwargs)
         except BaseException:
             self.close()
             raise

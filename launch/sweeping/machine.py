@@ -1,4 +1,4 @@
-"""What a cell ran on, recorded in its `cell.json`: the CPU, the torch version and the thread count.
+"""What a cell ran on, recorded in its `cell.json`: the CPU, the torch version, the thread count and its niceness.
 
 Seconds compare only across like machines, and a result table names the machine where cells differ.
 """
@@ -28,5 +28,6 @@ def cpu() -> str:
 
 
 def machine(threads: int, torch_version: str) -> dict[str, object]:
-    """A cell's machine fields: `cpu`, `torch` and `threads` (the torch threads it trained with)."""
-    return {"cpu": cpu(), "torch": torch_version, "threads": int(threads)}
+    """A cell's machine fields: `cpu`, `torch`, `threads` (the torch threads it trained with) and `niceness`
+    (its process's, 0 unless lowered: a niced cell gives way to whatever else runs, and its seconds say so)."""
+    return {"cpu": cpu(), "torch": torch_version, "threads": int(threads), "niceness": os.nice(0)}
