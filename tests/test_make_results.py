@@ -5,6 +5,8 @@ import math
 import os
 import pathlib
 
+import pytest
+
 from eval.results.learners import learner_stats, learners_table
 from eval.results.page import cells_status, machines_table
 
@@ -111,3 +113,25 @@ def test_every_committed_campaign_folder_is_claimed_by_its_sweep_file():
         grid.claim(str(folder), runpy.run_path(str(sweep_file))["get_config"]())  # Raises if not this sweep's.
         checked += 1
     assert checked >= 3  # dmc100k, dmc100k_official and gym100k are committed.
+
+
+def test_committed_logs_and_pages_name_no_machines_paths():
+    """A cell copied from a campaign's folder keeps that folder in its configs and logs unless rewritten: the
+    committed ones say `benchmarks/results/...` (as the sweep would have, run there) and `<python>`."""
+    import re
+    import subprocess
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    listed = subprocess.run(
+        ["git", "ls-files", "benchmarks/results", "docs", "RESULTS.md"], cwd=root, capture_output=True, text=True
+    )
+    if listed.returncode != 0:
+        pytest.skip("not a git checkout")
+    machine_path = re.compile(r"(^|[^\w.])/(work|root|home|Users|mnt)/")
+    found = []
+    for name in listed.stdout.split():
+        if name.endswith((".json", ".txt", ".md")):
+            for number, line in enumerate((root / name).read_text(errors="replace").splitlines(), 1):
+                if machine_path.search(line):
+                    found.append(f"{name}:{number}")
+    assert not found, found[:5]
