@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -117,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
         return 2
     print(f"Rendering with MUJOCO_GL={backend}", flush=True)
+    interrupted = threading.Event()  # Set by SIGINT; the render's loop stops at its next step.
+    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     try:
         episodes = video.record(
             env,
@@ -127,11 +131,14 @@ def main(argv: list[str] | None = None) -> int:
             width=args.width,
             camera=camera,
             max_steps=args.max_steps,
+            stop=interrupted.is_set,
         )
     except KeyboardInterrupt:
         print(f"Interrupted: no video written ({out} is left as it was).", file=sys.stderr)
         env.close()
         return 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
     for i, (episode_return, steps) in enumerate(episodes):
         print(f"episode {i}: return {episode_return:.1f} in {steps} steps")
     print(f"Wrote {out} ({env.frame_rate:g} fps, {args.width}x{args.height}) from {path}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import numpy as np
 
@@ -36,6 +37,7 @@ def record(
     width: int = 640,
     camera=None,
     max_steps: int | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> list[tuple[float, int]]:
     """Runs `episodes` episodes with `actor`, renders every control step, writes one MP4.
 
@@ -48,6 +50,9 @@ def record(
       height, width: frame size in pixels (even numbers, as H.264 needs).
       camera: camera id or name; None for the task's tracking camera.
       max_steps: cut each episode after this many steps.
+      stop: asked at every step; once it is true, the render stops with `KeyboardInterrupt` (raised here,
+        in the loop: a SIGINT handler that only sets a flag cannot be swallowed by a library's callback,
+        as a KeyboardInterrupt raised inside imageio's or MuJoCo's code can be).
 
     Returns:
       Each episode's `(return, steps)`; the video holds `steps + 1` frames of it (the first
@@ -74,6 +79,8 @@ def record(
             writer.append_data(env.render(height, width, camera))
             total, steps = 0.0, 0
             while not timestep.last() and (max_steps is None or steps < max_steps):
+                if stop is not None and stop():
+                    raise KeyboardInterrupt
                 action = actor.select_action(timestep.observation[None])
                 timestep = env.step(action[0])
                 actor.observe(action, [timestep])
@@ -82,6 +89,10 @@ def record(
                 steps += 1
             episodes_done.append((total, steps))
         whole = True
+    except Exception:
+        if stop is not None and stop():  # ffmpeg stopped by the same Ctrl-C (its pipe broke): an interruption.
+            raise KeyboardInterrupt from None
+        raise
     finally:
         writer.close()
         if whole:
