@@ -17,10 +17,11 @@ It writes the layout of a sweep's cell, `<dir>/<env>/sb3-sac/seeds0-4/seed<k>/` 
 Resuming is by seed: a seed whose `eval.csv` reaches the budget (`done` in its folder) is kept, a
 partial one is started again from step 0 (SB3's replay is a pickle, and we unpickle nothing).
 
-What it costs. Measured from the first cell, Hopper-v5, seed 0 (in progress when this was written): 47.5
-steps a second once updates begin (steps 10k to 37k in 573 s on its own clock), the first 10k random steps in
-5 s, one thread on a 2-core AMD EPYC with a cell of ours on the other core: about 35 minutes a seed, about 3
-hours a cell of 5 seeds. Each cell's `cell.json` records its seconds per seed when it finishes.
+What it costs. Measured from the first cell, Hopper-v5 (2026-12-20, a 2-core AMD EPYC, one thread, a cell of
+ours on the other core, test runs beside it at times): seeds 0-3 took 1813, 1534, 1571 and 1693 s for 100k
+steps with their 10 evaluations, about 60 steps a second once updates begin (the first 10k random steps take
+5 s): about 27 minutes a seed, 2.3 hours a cell of 5 seeds. Each cell's `cell.json` records its seconds per
+seed and its steps a second.
 """
 
 from __future__ import annotations
