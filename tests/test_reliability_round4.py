@@ -268,12 +268,24 @@ def test_sighup_stops_a_run_with_a_checkpoint(tmp_path):
         time.sleep(0.5)
     time.sleep(2)
     proc.send_signal(signal.SIGHUP)
-    out, err = proc.communicate(timeout=120)
+    out, err = _finished(proc, 120)
     assert proc.returncode == 129, err  # 128 + SIGHUP's 1: stopped, not finished.
     assert "Stopped by SIGHUP" in out and list((run / "checkpoints").glob("ckpt-*.pt")), out
 
 
 # --- Locks that hold when their file is unlinked; sweep workers that import only the project; a private Ray --------
+
+
+def _finished(proc, timeout):
+    """`proc.communicate(timeout)`, the process killed if it runs past it (a failed test leaves nothing running)."""
+    import subprocess
+
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
 
 
 def _started(args, cwd, until, timeout=180, env=None):
@@ -296,7 +308,7 @@ def test_a_run_whose_lock_file_is_unlinked_stops_in_one_line(tmp_path):
     args = [sys.executable, RUN, "--config=configs/smoke.py", f"--config.workdir={run}", "--config.num_steps=100000"]
     proc = _started(args, root, lambda: (run / "metrics" / "train.csv").exists())
     (run / ".lock").unlink()
-    out, err = proc.communicate(timeout=120)
+    out, err = _finished(proc, 120)
     lines = [line for line in err.splitlines() if line.strip()]
     assert proc.returncode == 2 and len(lines) == 1, err
     assert ".lock was removed or replaced while this process trained" in lines[0]
@@ -346,7 +358,7 @@ def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray
         return bool(modes) and (cwd / "out" / "dmc_cartpole-swingup").exists()
 
     proc = _started(args, cwd, started, env={**os.environ, "TMPDIR": temp})
-    out, err = proc.communicate(timeout=300)
+    out, err = _finished(proc, 300)
     assert proc.returncode == 0, out + err
     assert not mark.exists()  # No cell imported the planted package.
     assert modes and all(mode == 0o700 for mode in modes.values()), modes  # Ray's own 0777 folders sit inside.
@@ -374,7 +386,7 @@ def test_a_sweep_whose_lock_file_is_unlinked_stops_its_cells_in_one_line(tmp_pat
     cell = out_dir / "dmc_cartpole-swingup" / "sac" / "seed0"
     proc = _started(args, root, lambda: (cell / "metrics" / "train.csv").exists())
     (out_dir / "sweep.lock").unlink()
-    out, err = proc.communicate(timeout=180)
+    out, err = _finished(proc, 180)
     assert proc.returncode == 2, out + err
     assert "sweep.lock was removed or replaced while this process drove the sweep" in out
     assert list((cell / "checkpoints").glob("ckpt-*.pt"))  # Its cell stopped with a checkpoint.
@@ -425,7 +437,7 @@ def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
     time.sleep(1.0)  # Frames under way.
     assert proc.poll() is None, "the render ended before the signal: give it more episodes"
     proc.send_signal(getattr(signal, how))
-    _, err = proc.communicate(timeout=120)
+    _, err = _finished(proc, 120)
     assert not out.exists()  # Neither a 48-byte stub nor a partial video under the final name.
     if how == "SIGINT":
         lines = [line for line in err.splitlines() if line.strip() and "Rendering" not in line]
