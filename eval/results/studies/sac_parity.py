@@ -115,20 +115,25 @@ def _v4_line(v4: np.ndarray, simba) -> str:
     return f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds): {where(v4, figure_, single=False)}.\n"
 
 
+def _unsteady(r) -> str:
+    """` (not steady: 80k undecided; 90k behind)` where an earlier evaluation's verdict differs, else ""."""
+    return "" if r.steady else " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in r.before) + ")"
+
+
 def _second_task(hopper, walker, simba, groups) -> str:
     """What Walker2d-v5 says of an arm ahead on Hopper-v5, and where its means stand against SimbaV2's figures."""
     if walker is None:
         return "its Walker2d-v5 cell has not reached 100k yet; until it does, one task's finding, not a cause."
     both = walker.verdict.word == "ahead"
     said = f"on Walker2d-v5 **{walker.verdict.word}**, {walker.verdict.shown()}"
-    if not walker.steady:
-        said += " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in walker.before) + ")"
+    said += _unsteady(walker)
     if simba:
         against = []
         for env in (V5, WALKER):
             values = at(groups.get((env, hopper.arm), []), STEP)
             if env in simba.scores and len(values):
-                figure_, place = simba.scores[env][0], where(values, simba.scores[env][0], single=False)
+                figure_ = simba.scores[env][0]
+                place = where(values, figure_, single=False)
                 against.append(f"{env.split(':')[-1]} {values.mean():.0f} against {figure_:.0f} ({place})")
         said += "; its means against SimbaV2's v4 SAC: " + ", ".join(against)
     if both:
@@ -157,8 +162,8 @@ def _words(parity, effects, confirmed, v4, simba, groups) -> str:
         bullets.append(f"- Parity with SB3 not yet measured on {', '.join(t.split(':')[-1] for t in missing)}.")
     ahead = [r for r in effects if r.verdict.word == "ahead"]
     for r in effects:
-        steady = "" if r.steady else " (not steady: " + "; ".join(f"{s // 1000}k {v.word}" for s, v in r.before) + ")"
-        bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: **{r.verdict.word}**, {r.verdict.shown()}{steady}.")
+        said = f"**{r.verdict.word}**, {r.verdict.shown()}{_unsteady(r)}"
+        bullets.append(f"- `{r.arm}` against `sac` on Hopper-v5: {said}.")
     for r in ahead:
         bullets.append(f"- `{r.arm}` (ahead on Hopper-v5): {_second_task(r, confirmed.get(r.arm), simba, groups)}")
     if len(effects) < len(ARMS):
