@@ -87,7 +87,8 @@ def test_exclude_leaves_pairs_out_of_the_grid(tmp_path):
 @pytest.mark.parametrize(
     "exclude, message",
     [
-        ((("dmc:walker-walk", "sac"),), "env 'dmc:walker-walk' is not in sweep.envs"),
+        ((("dmc:walker-walkk", "sac"),), "'dmc:walker-walkk' is no task"),
+        ((("walker-walk", "sac"),), "'walker-walk' is no task"),
         ((("dmc:cartpole-swingup", "sacc"),), "'sacc' is no arm, agent or preset"),
         (("dmc:cartpole-swingup",), "each entry is an \\(env, arm\\) pair"),
     ],
@@ -95,6 +96,13 @@ def test_exclude_leaves_pairs_out_of_the_grid(tmp_path):
 def test_a_bad_exclude_is_one_line(tmp_path, exclude, message):
     with pytest.raises(grid.SweepError, match=message):
         grid.expand({**SWEEP, "exclude": exclude}, str(tmp_path), check=False)
+
+
+def test_narrowing_envs_on_the_command_line_keeps_the_files_exclude_valid(tmp_path):
+    # `--sweep.envs="('dmc:point_reach-easy',)"` on a file whose exclude names cartpole: its pair excludes nothing.
+    narrowed = {**SWEEP, "envs": ("dmc:point_reach-easy",), "exclude": (("dmc:cartpole-swingup", "sspg"),)}
+    cells = grid.expand(narrowed, str(tmp_path), check=False)
+    assert [(c.env, c.agent) for c in cells] == [("dmc:point_reach-easy", "sac"), ("dmc:point_reach-easy", "sspg")]
 
 
 def test_the_parity_sweep_is_gym100ks_protocol_with_one_change_an_arm(tmp_path):

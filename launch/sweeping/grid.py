@@ -180,8 +180,9 @@ def expand(sweep, directory: str, check: bool = True) -> list[Cell]:
 
 
 def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
-    """The sweep's `exclude` as (env, arm) pairs, each naming one of the sweep's envs and a known arm (named,
-    an agent or a preset, so that `--sweep.agents` can narrow a grid without editing its `exclude`)."""
+    """The sweep's `exclude` as (env, arm) pairs, each naming a known task and a known arm (named, an agent or
+    a preset), so that `--sweep.envs` and `--sweep.agents` can narrow a grid without editing its `exclude`,
+    while a misspelt name in it is still refused."""
     pairs = set()
     for pair in raw or ():
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
@@ -189,11 +190,26 @@ def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
                 f"sweep.exclude holds {pair!r}: each entry is an (env, arm) pair, e.g. ('gym:Hopper-v4', 'sac')."
             )
         env, agent = pair
-        if env not in envs or agent not in agents:
-            what = f"env {env!r} is not in sweep.envs" if env not in envs else f"{agent!r} is no arm, agent or preset"
+        what = None
+        if env not in envs and not _known_task(env):
+            what = f"{env!r} is no task (not in sweep.envs, and `make` does not know it)"
+        elif agent not in agents:
+            what = f"{agent!r} is no arm, agent or preset"
+        if what:
             raise SweepError(f"sweep.exclude pair {tuple(pair)!r}: {what}; name a cell of the grid.")
         pairs.add((env, agent))
     return pairs
+
+
+def _known_task(name) -> bool:
+    """Whether `environments.make` knows `name` (an import path counts: its module is the user's)."""
+    from environments import registry as tasks
+
+    try:
+        family, _ = tasks.parse_name(name)
+    except ValueError:
+        return False
+    return family == tasks.PATH or name in tasks.list_names()
 
 
 @dataclasses.dataclass(frozen=True)
