@@ -20,8 +20,9 @@ partial one is started again from step 0 (SB3's replay is a pickle, and we unpic
 What it costs. Measured from the first cell, Hopper-v5 (2026-12-20, a 2-core AMD EPYC, one thread, a cell of
 ours on the other core, test runs beside it at times): seeds 0-3 took 1813, 1534, 1571 and 1693 s for 100k
 steps with their 10 evaluations, about 60 steps a second once updates begin (the first 10k random steps take
-5 s): about 27 minutes a seed, 2.3 hours a cell of 5 seeds. Each cell's `cell.json` records its seconds per
-seed and its steps a second.
+5 s): about 27 minutes a seed, 2.3 hours a cell of 5 seeds. The second, Walker2d-v5 (same machine, a cell of
+ours beside it, a test run at lower priority during seeds 3-4): 1852, 1933, 1892, 1568 and 1527 s, 57.0 steps
+a second over the cell. Each cell's `cell.json` records its seconds per seed and its steps a second.
 """
 
 from __future__ import annotations
