@@ -196,7 +196,7 @@ def _excluded(raw, envs, agents) -> set[tuple[str, str]]:
         elif agent not in agents:
             what = f"{agent!r} is no arm, agent or preset"
         if what:
-            raise SweepError(f"sweep.exclude pair {tuple(pair)!r}: {what}; name a cell of the grid.")
+            raise SweepError(f"sweep.exclude pair {tuple(pair)!r}: {what}; name a known task and arm.")
         pairs.add((env, agent))
     return pairs
 
