@@ -100,3 +100,25 @@ def test_an_arm_ahead_on_hopper_is_called_a_cause_only_once_walker2d_agrees(tmp_
     assert ("explains at least part of the gap" in text) == (walker is not None and walker[0] > 800)
     if walker:  # Each task's mean beside SimbaV2's figure.
         assert "Hopper-v5 1220 against 1103 (ours above it)" in text and "Walker2d-v5" in text
+
+
+@pytest.mark.parametrize(
+    "walker, said",
+    [
+        ([1000, 1005, 1010, 1015, 1020], "it reaches SB3's SAC by the margin on both tasks"),
+        ([500, 505, 510, 515, 520], "it still falls short of SB3's SAC"),
+        ([300, 1700, 500, 1500, 1000], "five seeds cannot decide"),
+    ],
+)
+def test_the_arm_ahead_on_both_tasks_is_read_against_sb3_by_the_margin(tmp_path, walker, said):
+    from eval.results.studies import sac_parity
+
+    step, arm = sac_parity.STEP, "sac-no-warmup-updates"
+    level = [1000, 1005, 1010, 1015, 1020]
+    cells = {("gym:Hopper-v5", arm): level, ("gym:Hopper-v5", "sb3-sac"): level}
+    cells |= {("gym:Walker2d-v5", arm): walker, ("gym:Walker2d-v5", "sb3-sac"): level}
+    groups = _groups(tmp_path, cells, step=step)
+    rows = [cmp.comparison(groups, e, arm, "sb3-sac", step) for e in sac_parity.PEER_TASKS]
+    text = sac_parity._against_peer(rows)
+    assert said in text and "Hopper-v5 **comparable**" in text
+    assert text.startswith("- `sac-no-warmup-updates` against `sb3-sac` (asked after it was ahead on both)")

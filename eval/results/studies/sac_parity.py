@@ -5,8 +5,9 @@ Hopper-v5 again on Walker2d-v5) and
 `benchmarks/sb3_sac_cells.py` (Stable-Baselines3's SAC, `sb3-sac`, on Hopper-v5 and Walker2d-v5), all in
 `benchmarks/results/sac_parity/`; `sac` on v5 is gym100k's committed cell (the same protocol). Questions:
 ours against SB3's per task (parity by the margin rule, SB3's mean the baseline); each arm against `sac`
-on Hopper-v5, and on Walker2d-v5 where it was ahead on Hopper; `sac` on Hopper-v4 against SimbaV2's v4
-figure. No default changes on this evidence alone.
+on Hopper-v5, and on Walker2d-v5 where it was ahead on Hopper; an arm ahead on both against SB3 (a question
+asked after that finding, so labelled); `sac` on Hopper-v4 against SimbaV2's v4 figure. No default changes
+on this evidence alone.
 """
 
 from __future__ import annotations
@@ -35,6 +36,10 @@ ARMS = {  # arm -> the one difference from `sac` it tests
 }
 V4, V5, WALKER = "gym:Hopper-v4", "gym:Hopper-v5", "gym:Walker2d-v5"
 REFERENCE = "eval/results/references/gym.json"
+POST_HOC = (
+    "Asked after the arm was found ahead of `sac` on both tasks, so not declared before the data: does the changed\n"
+    "SAC reach SB3's? The same margin rule (10% of SB3's mean); `arm - sb3-sac`.\n"
+)
 
 PROTOCOL = """\
 - Every cell is gym100k's protocol unchanged: 5 seeds, 100k steps, float32, 10k uniform random steps first,
@@ -78,12 +83,18 @@ def build() -> Study:
     parity = [r for e in PEER_TASKS if (r := cmp.comparison(groups, e, "sac", PEER, STEP))]
     effects = [r for a in ARMS if (r := cmp.comparison(groups, V5, a, "sac", STEP))]
     confirmed = {r.arm: r for a in ARMS if (r := cmp.comparison(groups, WALKER, a, "sac", STEP))}
+    both = [
+        r.arm
+        for r in effects
+        if r.verdict.word == "ahead" and r.arm in confirmed and confirmed[r.arm].verdict.word == "ahead"
+    ]
+    changed = [r for a in both for e in PEER_TASKS if (r := cmp.comparison(groups, e, a, PEER, STEP))]
     v4 = at(groups.get((V4, "sac"), []), STEP)
     simba = next((p for p in reference.published if p.step == STEP and V5 in p.scores and "v4" in p.agent), None)
     os.makedirs(PAGES, exist_ok=True)
     figure(groups, os.path.join(PAGES, f"{NAME}.png"), None, STEP)
     machines = machines_table([c.workdir for c in cells] + _peer_cells())
-    words = _words(parity, effects, confirmed, v4, simba, groups)
+    words = _words(parity, effects, confirmed, v4, simba, groups, changed)
     body = [
         "## Protocol\n",
         protocol,
@@ -96,6 +107,11 @@ def build() -> Study:
         cmp.table(parity) or "No task has both yet.\n",
         "## Each difference alone, on Hopper-v5 (and on Walker2d-v5 where Hopper found one ahead)\n",
         cmp.table(effects + list(confirmed.values())) or "No arm has reached 100k yet.\n",
+        *(
+            ["## The arm ahead on both tasks against Stable-Baselines3's SAC\n", POST_HOC, cmp.table(changed)]
+            if changed
+            else []
+        ),
         "## Hopper-v4 against SimbaV2's v4 figure\n",
         _v4_line(v4, simba),
         "## Each task\n",
@@ -144,7 +160,20 @@ def _second_task(hopper, walker, simba, groups) -> str:
     return said + ". Not ahead on both tasks: not shown to be a cause of the gap."
 
 
-def _words(parity, effects, confirmed, v4, simba, groups) -> str:
+def _against_peer(rows) -> str:
+    """One bullet: whether an arm ahead of `sac` on both tasks reaches SB3's SAC, from its `arm - sb3-sac` rows."""
+    words = {r.verdict.word for r in rows}
+    each = "; ".join(f"{r.task} **{r.verdict.word}**, {r.verdict.shown()}" for r in rows)
+    if words <= {"comparable", "ahead"} and len(rows) == len(PEER_TASKS):
+        found = "it reaches SB3's SAC by the margin on both tasks"
+    elif "behind" in words:
+        found = "it still falls short of SB3's SAC"
+    else:
+        found = "whether it reaches SB3's SAC, five seeds cannot decide"
+    return f"- `{rows[0].arm}` against `sb3-sac` (asked after it was ahead on both): {each}; {found}."
+
+
+def _words(parity, effects, confirmed, v4, simba, groups, changed=()) -> str:
     """The verdict in words, one bullet a finding, each from its rows."""
     bullets = []
     for r in parity:
@@ -170,6 +199,8 @@ def _words(parity, effects, confirmed, v4, simba, groups) -> str:
         bullets.append(f"- {len(ARMS) - len(effects)} of the {len(ARMS)} one-change arms have not reached 100k yet.")
     elif not ahead:
         bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
+    for arm in dict.fromkeys(r.arm for r in changed):
+        bullets.append(_against_peer([r for r in changed if r.arm == arm]))
     if len(v4) and simba:
         bullets.append(f"- Hopper-v4: {_v4_line(v4, simba).strip()}")
     return "\n".join(bullets) + "\n"
