@@ -122,3 +122,23 @@ def test_the_arm_ahead_on_both_tasks_is_read_against_sb3_by_the_margin(tmp_path,
     text = sac_parity._against_peer(rows)
     assert said in text and "Hopper-v5 **comparable**" in text
     assert text.startswith("- `sac-no-warmup-updates` against `sb3-sac` (asked after it was ahead on both)")
+
+
+@pytest.mark.parametrize(
+    "v4, said",
+    [
+        ([600, 650, 700, 750, 800], "ours below it on v4 too, so the version between v4 and v5 does not close the gap"),
+        ([700, 1000, 1300, 1100, 1400], "within our mean's interval on v4, so on v4 the gap is not shown"),
+        ([1500, 1510, 1520, 1530, 1540], "ours above it on v4"),
+    ],
+)
+def test_hopper_v4_is_read_against_simbav2s_figure_as_a_difference_from_a_fixed_point(v4, said):
+    import numpy as np
+
+    from eval.results.reference import Published
+    from eval.results.studies import sac_parity
+
+    simba = Published("sac v4", "SimbaV2", sac_parity.STEP, {"gym:Hopper-v5": (1103.0, None)})
+    text = sac_parity._v4_line(np.array(v4, float), simba, np.array([500.0, 510, 520, 530, 540]))
+    assert said in text and "ours - it" in text and "our `sac` on v4 minus on v5" in text
+    assert sac_parity._v4_line(np.array([]), simba) == "The Hopper-v4 cell has not reached 100k yet.\n"

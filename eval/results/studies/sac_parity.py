@@ -22,7 +22,7 @@ from eval.results.figures import figure
 from eval.results.page import PAGES, RESULTS, Study, cells_status, machines_table, study_cells
 from eval.results.published import where
 from eval.results.reference import load_reference
-from eval.results.stats import at
+from eval.results.stats import at, mean_difference
 from eval.results.tables import tables
 
 NAME = "sac_parity"
@@ -113,22 +113,45 @@ def build() -> Study:
             else []
         ),
         "## Hopper-v4 against SimbaV2's v4 figure\n",
-        _v4_line(v4, simba),
+        _sentence(_v4_line(v4, simba, at(groups.get((V5, "sac"), []), STEP))),
         "## Each task\n",
-        tables(groups, [STEP]).replace("### ", "#### "),
+        _task_tables(groups),
         f"![SAC parity curves]({NAME}.png)\n",
     ]
     return Study(NAME, title, words, "\n".join(body), f"{NAME}.png")
 
 
-def _v4_line(v4: np.ndarray, simba) -> str:
+def _v4_line(v4: np.ndarray, simba, v5: np.ndarray | None = None) -> str:
+    """`sac` on Hopper-v4 against SimbaV2's v4 figure (a fixed point), and against our `sac` on Hopper-v5."""
     if not len(v4):
         return "The Hopper-v4 cell has not reached 100k yet.\n"
-    figure_ = simba.scores[V5][0] if simba else None
-    ours = f"Our `sac` on Hopper-v4 at 100k: {v4.mean():.0f} over {len(v4)} seeds"
-    if figure_ is None:
+    ours = f"our `sac` on Hopper-v4 at 100k: {v4.mean():.0f} over {len(v4)} seeds"
+    if simba is None:
         return ours + ".\n"
-    return f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds): {where(v4, figure_, single=False)}.\n"
+    figure_ = simba.scores[V5][0]
+    gap, low, high = mean_difference(v4, np.array([figure_]))
+    place = where(v4, figure_, single=False)
+    said = f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds); ours - it {gap:+.0f} [{low:+.0f}, {high:+.0f}]"
+    said += {
+        "ours below it": ": ours below it on v4 too, so the version between v4 and v5 does not close the gap",
+        "ours above it": ": ours above it on v4",
+    }.get(place, ": within our mean's interval on v4, so on v4 the gap is not shown")
+    if v5 is not None and len(v5):
+        d, lo, hi = mean_difference(v4, v5)
+        said += f"; our `sac` on v4 minus on v5 {d:+.0f} [{lo:+.0f}, {hi:+.0f}]"
+        said += " (two environments: a description, not a verdict)"
+    return said + ".\n"
+
+
+def _sentence(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def _task_tables(groups) -> str:
+    """Each task's table; the aggregate over the v5 tasks only: Hopper-v4 is a version check `sac` alone ran."""
+    v4 = {k: v for k, v in groups.items() if k[0] == V4}
+    rest = {k: v for k, v in groups.items() if k[0] != V4}
+    return "".join(tables(g, [STEP]) for g in (v4, rest) if g).replace("### ", "#### ")
 
 
 def _unsteady(r) -> str:
@@ -202,5 +225,5 @@ def _words(parity, effects, confirmed, v4, simba, groups, changed=()) -> str:
     for arm in dict.fromkeys(r.arm for r in changed):
         bullets.append(_against_peer([r for r in changed if r.arm == arm]))
     if len(v4) and simba:
-        bullets.append(f"- Hopper-v4: {_v4_line(v4, simba).strip()}")
+        bullets.append(f"- {_sentence(_v4_line(v4, simba, at(groups.get((V5, 'sac'), []), STEP)).strip())}")
     return "\n".join(bullets) + "\n"
