@@ -59,6 +59,7 @@ def _claim_from(groups, envs):
         (None, "has not run yet"),
         ([830, 831, 832, 833, 834], "Precision alone is comparable"),
         ([600, 601, 602, 603, 604], "are confounded"),
+        ([950, 951, 952, 953, 954], "are confounded"),  # float32 ahead of bfloat16 is an effect of precision too.
     ],
 )
 def test_the_precision_controls_reading_follows_the_clean_control(tmp_path, eager, said):

@@ -162,9 +162,9 @@ def _controls(rows: list[cmp.Comparison]) -> str:
             "from `sac` in precision and compilation at once: a difference that crosses precisions is **not "
             "known to be free of the precision's effect**, and reads as possibly confounded."
         )
-    elif alone.verdict.word in ("comparable", "ahead"):
+    elif alone.verdict.word == "comparable":  # Ahead would be an effect of precision too: only "no effect" reads.
         said = (
-            f"Precision alone is {alone.verdict.word} ({alone.verdict.shown()}, margin {alone.verdict.margin:.0f}) on "
+            f"Precision alone is comparable ({alone.verdict.shown()}, margin {alone.verdict.margin:.0f}) on "
             "this task: differences that cross precisions are read as they stand here, within that interval; on "
             "other tasks the control does not reach, that is untested."
         )
