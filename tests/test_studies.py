@@ -143,3 +143,26 @@ def test_hopper_v4_is_read_against_simbav2s_figure_as_a_difference_from_a_fixed_
     text = sac_parity._v4_line(np.array(v4, float), simba, np.array([500.0, 510, 520, 530, 540]))
     assert said in text and "ours - it" in text and "our `sac` on v4 minus on v5" in text
     assert sac_parity._v4_line(np.array([]), simba) == "The Hopper-v4 cell has not reached 100k yet.\n"
+
+
+@pytest.mark.parametrize("control", [True, False])
+def test_the_dmc_headline_says_which_rows_cross_precisions_and_what_the_clean_control_found(control):
+    import numpy as np
+
+    level = np.array([830.0, 831, 832, 833, 834])
+    same = cmp.row("dmc:walker-walk", "sspg", "sac", 1000, level, level)
+    across = cmp.row(
+        "dmc:walker-walk", "sac-fixed", "sac", 1000, level - 300, level, precisions=("float32", "bfloat16")
+    )
+    overall = [
+        cmp.row("all", "sspg", "sac", 1000, level, level),
+        cmp.row("all", "sac-fixed", "sac", 1000, level, level),
+    ]
+    eager = cmp.row(
+        dmc100k.CONTROL_TASK, "sac-float32-eager", "sac", 1000, level, level, precisions=("float32", "bfloat16")
+    )
+    text = dmc100k._headline(overall, [same, across], [eager] if control else [])
+    said = "precision alone, on cartpole-swingup (the one control), is **comparable**"
+    assert "`sac-fixed` against `sac` crosses precisions" in text and "`sspg`" not in text.split("\n\n")[-1]
+    assert (said in text) == control and ("has not run yet" in text) != control
+    assert "crosses precisions" not in dmc100k._headline(overall[:1], [same], [eager])

@@ -128,7 +128,7 @@ def build() -> Study:
     return Study(
         NAME,
         "DMC-100k: SSPG against SAC, 6 tasks x 5 seeds at 100k",
-        _headline(overall, per_task),
+        _headline(overall, per_task, controls),
         "\n".join(body),
         f"{NAME}.png",
     )
@@ -176,9 +176,21 @@ def _controls(rows: list[cmp.Comparison]) -> str:
     return "\n".join(out) + "\n\n" + said + "\n"
 
 
-def _headline(overall: list[cmp.Comparison], per_task: list[cmp.Comparison]) -> str:
+def _headline(overall: list[cmp.Comparison], per_task: list[cmp.Comparison], controls=()) -> str:
     lines = ["| arm - sac | over 6 tasks (returns / 1000) | verdict | per task |", "|---|---|---|---|"]
     for r in overall:
         tasks = [t for t in per_task if t.arm == r.arm]
         lines.append(f"| {r.arm} | {r.verdict.shown(3)} | **{r.verdict.word}** | {cmp.counts(tasks)} |")
+    shown = {r.arm for r in overall}
+    across = sorted({r.arm for r in per_task if r.arm in shown and r.precisions[0] != r.precisions[1]})
+    if across:  # The index says which rows cross precisions and what the one clean control found.
+        alone = next((r for r in controls if r.arm == "sac-float32-eager" and r.baseline == "sac"), None)
+        found = (
+            f"precision alone, on {CONTROL_TASK.split(':')[-1]} (the one control), is **{alone.verdict.word}**, "
+            f"{alone.verdict.shown()} (margin {alone.verdict.margin:.0f}); on the other tasks untested"
+            if alone
+            else "the clean precision control has not run yet"
+        )
+        verb = "crosses" if len(across) == 1 else "cross"
+        lines.append(f"\n{', '.join(f'`{a}`' for a in across)} against `sac` {verb} precisions: {found}.")
     return "\n".join(lines) + "\n"
