@@ -166,3 +166,17 @@ def test_the_dmc_headline_says_which_rows_cross_precisions_and_what_the_clean_co
     assert "`sac-fixed` against `sac` crosses precisions" in text and "`sspg`" not in text.split("\n\n")[-1]
     assert (said in text) == control and ("has not run yet" in text) != control
     assert "crosses precisions" not in dmc100k._headline(overall[:1], [same], [eager])
+
+
+def test_a_task_sac_has_not_run_has_no_normaliser_yet_and_the_tables_aggregate_leaves_an_unscored_task_out(tmp_path):
+    from eval.results.reference import Reference
+    from eval.results.tables import tables
+
+    level = [500, 510, 520, 530, 540]
+    cells = {(e, a): level for e in ("gym:Hopper-v5", "gym:Walker2d-v5") for a in ("sac", "sspg")}
+    groups = _groups(tmp_path, {**cells, ("gym:Reacher-v5", "sspg"): [-5.0, -4.0, -6.0, -5.0, -4.5]})
+    norms, how = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"])
+    assert norms == {} and how == "Reacher-v5 none yet (no reference figure, and sac has no cells)"
+    text = tables(groups, [1000], Reference({"gym:Hopper-v5": 2160.0, "gym:Walker2d-v5": 2470.0}, ()))
+    assert "Aggregate over 2 tasks" in text and "| sac | 2 x 5 |" in text
+    assert "Left out of the aggregate: the reference has no normalising score for gym:Reacher-v5." in text

@@ -132,7 +132,13 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
     envs = sorted({env for env, _ in groups})
     if len(envs) < 2:
         return []
-    agents = sorted({a for _, a in groups})
+    unscored = [e for e in envs if reference.normalise and e not in reference.normalise]
+    if unscored:  # Left out and said, rather than dropping the aggregate over the tasks the reference does score.
+        envs = [e for e in envs if e not in unscored]
+        left = f"the reference has no normalising score for {', '.join(unscored)}"
+        if len(envs) < 2:
+            return [f"No aggregate: {left}.\n"]
+    agents = sorted({a for e, a in groups if e in envs})
     complete = [a for a in agents if all((e, a) in groups for e in envs)]
     finals, steps = {}, {}
     for env in envs:
@@ -140,10 +146,7 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
         finals[env] = {a: at(groups[env, a], step) for a in complete}
         if any(len(v) == 0 for v in finals[env].values()):
             return [f"No aggregate yet: not every agent has step {step} on {env}.\n"]
-    missing = [e for e in envs if e not in reference.normalise]
-    if reference.normalise and missing:
-        return [f"No aggregate: the reference has no normalising score for {missing[0]}.\n"]
-    note = ""
+    note = f"Left out of the aggregate: {left}." if unscored else ""
     if reference.normalise:
         norm = {e: reference.normalise[e] for e in envs}
         used = {e: f"{norm[e]:g} (reference)" for e in envs}

@@ -18,6 +18,7 @@ from eval.results.learners import learner_stats, learners_table
 from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
 from eval.results.published import against_references
 from eval.results.reference import load_reference
+from eval.results.stats import at
 from eval.results.tables import results
 from eval.results.training import last_training_returns, training_comparisons, training_table
 
@@ -63,7 +64,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     groups, tables = campaign([directory], list(steps), reference, BASELINE, f"{name}.png")
     envs = sorted({e for e, _ in groups})
     rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
-    paper = [e for e in PAPER_TASKS if e in envs]
+    paper = [e for e in PAPER_TASKS if len(at(groups.get((e, BASELINE), []), step))]  # sac's cells: a baseline.
     norms, how = normalisers(groups, step, reference.normalise, paper)
     overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper))]
     runs = find_runs([directory])
@@ -85,7 +86,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
         claim,
         "Each task, each arm against sac:\n",
         cmp.table(_outside(rows)),
-        f"Over the paper's tasks that have cells ({', '.join(e.split(':')[-1] for e in paper)}; each task's "
+        f"Over the paper's tasks where sac has cells ({', '.join(e.split(':')[-1] for e in paper)}; each task's "
         f"difference divided by its normaliser: {how}):\n",
         cmp.table(overall, digits=3),
         "## Our SAC against published SAC\n",
@@ -114,8 +115,6 @@ def normalisers(groups, step: int, reference: dict[str, float], envs: list[str])
     (SimbaV2's v4 SAC at 300k) where it has the task, else the size of sac's own mean at the budget (Reacher and
     Swimmer are not in SimbaV2's baseline); a task where that is under 1 is left without one (None: it cannot be
     in the aggregate, and the page says so)."""
-    from eval.results.stats import at
-
     norms, said = {}, []
     for env in envs:
         name = env.split(":")[-1]
@@ -123,7 +122,11 @@ def normalisers(groups, step: int, reference: dict[str, float], envs: list[str])
             norms[env] = reference[env]
             said.append(f"{name} {reference[env]:g} (the reference)")
             continue
-        level = abs(float(at(groups.get((env, BASELINE), []), step).mean())) if groups.get((env, BASELINE)) else 0.0
+        values = at(groups.get((env, BASELINE), []), step)
+        if not len(values):
+            said.append(f"{name} none yet (no reference figure, and sac has no cells)")
+            continue
+        level = abs(float(values.mean()))
         if level >= 1.0:
             norms[env] = level
             said.append(f"{name} {level:.3g} (|sac's mean|: no reference figure)")
