@@ -28,10 +28,11 @@ ran the rest in 5176 s and 6595 s (about 14 and 12 steps a second). Two to four 
 Reacher-v5, Swimmer-v5 and Humanoid-v5 (the rest of the paper's Figure 1) joined later with the protocol
 unchanged, `sspg-fixed` at alpha 0.2 on Humanoid too (the authors use 0.1 there: the page says so). Their
 cost, measured from their first cells on the 2-core AMD EPYC (AVX-512), two at a time, one thread each:
-Reacher-v5 `sspg` took 5650 s from 0 (about 18 steps a second a cell, 1.6 h). Humanoid-v5 `sspg` trains
-about 8.6 steps a second a cell (over its first 14.6k steps, beside Reacher), so about 3.3 h a cell before
-its evaluations: more than a session gives a cell, so each Humanoid cell runs across two sessions from its
-checkpoints, 5 seeds kept; its full time goes here when its first cell finishes.
+Reacher-v5 `sspg` took 5650 s from 0 (about 18 steps a second a cell, 1.6 h; its `cell.json`). Humanoid-v5
+`sspg`, an estimate from its partial cell's train.csv (not committed until the cell finishes): about 8.6 steps
+a second a cell over steps 10.5k-14.6k, beside Reacher, so about 3.3 h a cell before its evaluations: more
+than a session gives a cell, so each Humanoid cell runs across two sessions from its checkpoints, 5 seeds
+kept; its measured time replaces this estimate when its first cell finishes.
 """
 
 from ml_collections import config_dict

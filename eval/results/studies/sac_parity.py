@@ -94,7 +94,8 @@ def build() -> Study:
     os.makedirs(PAGES, exist_ok=True)
     figure(groups, os.path.join(PAGES, f"{NAME}.png"), None, STEP)
     machines = machines_table([c.workdir for c in cells] + _peer_cells())
-    words = _words(parity, effects, confirmed, v4, simba, groups, changed)
+    v4_said = _v4_line(v4, simba, at(groups.get((V5, "sac"), []), STEP))
+    words = _words(parity, effects, confirmed, simba, groups, changed, v4_said if len(v4) and simba else "")
     body = [
         "## Protocol\n",
         protocol,
@@ -113,7 +114,7 @@ def build() -> Study:
             else []
         ),
         "## Hopper-v4 against SimbaV2's v4 figure\n",
-        _sentence(_v4_line(v4, simba, at(groups.get((V5, "sac"), []), STEP))),
+        _sentence(v4_said),
         "## Each task\n",
         _task_tables(groups),
         f"![SAC parity curves]({NAME}.png)\n",
@@ -196,7 +197,7 @@ def _against_peer(rows) -> str:
     return f"- `{rows[0].arm}` against `sb3-sac` (asked after it was ahead on both): {each}; {found}."
 
 
-def _words(parity, effects, confirmed, v4, simba, groups, changed=()) -> str:
+def _words(parity, effects, confirmed, simba, groups, changed=(), v4_said="") -> str:
     """The verdict in words, one bullet a finding, each from its rows."""
     bullets = []
     for r in parity:
@@ -224,6 +225,6 @@ def _words(parity, effects, confirmed, v4, simba, groups, changed=()) -> str:
         bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
     for arm in dict.fromkeys(r.arm for r in changed):
         bullets.append(_against_peer([r for r in changed if r.arm == arm]))
-    if len(v4) and simba:
-        bullets.append(f"- {_sentence(_v4_line(v4, simba, at(groups.get((V5, 'sac'), []), STEP)).strip())}")
+    if v4_said:
+        bullets.append(f"- {_sentence(v4_said.strip())}")
     return "\n".join(bullets) + "\n"
