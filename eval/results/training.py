@@ -38,6 +38,27 @@ def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[s
     return {env: {arm: np.asarray(v) for arm, v in arms.items()} for env, arms in out.items()}
 
 
+def random_returns(runs: list[str]) -> dict[str, float]:
+    """`{env: mean return}` of the uniform-random policy: every training episode that ends by its run's
+    `start_steps`, when actions are drawn uniformly from the action space, pooled over the task's runs."""
+    from launch.loggers import read_rows
+    from launch.training.resolve import read_config_json
+
+    pooled: dict[str, list[float]] = {}
+    for run in runs:
+        config = read_config_json(run)
+        path = os.path.join(run, "metrics", "train.csv")
+        if not config or not config.get("start_steps") or not os.path.exists(path):
+            continue
+        _, rows = read_rows(path)
+        pooled.setdefault(config["env"], []).extend(
+            float(r["episode_return"])
+            for r in rows
+            if r.get("episode_return") not in (None, "") and int(float(r["step"])) <= config["start_steps"]
+        )
+    return {env: float(np.mean(v)) for env, v in pooled.items() if v}
+
+
 def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | None, arms: list[str]) -> str:
     """Our last training episodes (mean ± sample std over seeds, ddof 1, and how many) beside the paper's table."""
     head = ["task", *([f"{paper.agent} ({paper.spread})"] if paper else []), *arms]

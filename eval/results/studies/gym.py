@@ -18,9 +18,9 @@ from eval.results.learners import learner_stats, learners_table
 from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
 from eval.results.published import against_references
 from eval.results.reference import load_reference
-from eval.results.stats import at
+from eval.results.stats import MIN_SEEDS, at
 from eval.results.tables import results
-from eval.results.training import last_training_returns, training_comparisons, training_table
+from eval.results.training import last_training_returns, random_returns, training_comparisons, training_table
 
 REFERENCE = "eval/results/references/gym.json"
 BASELINE = "sac"
@@ -39,7 +39,10 @@ PROTOCOL = """\
   every 10k steps on a separately seeded environment.{early}
 - Published SAC figures and the aggregate's normalisers: SimbaV2's SAC baseline on Gym **v4** (the same
   robots; v5 fixes bugs and changes some defaults), the mean of 10 seeds at the step shown
-  (`eval/results/references/gym.json` says where each figure comes from).
+  (`eval/results/references/gym.json` says where each figure comes from). Reacher and Swimmer are not in
+  SimbaV2's baseline: the claim's aggregate scores them from the uniform-random policy's return (0, its
+  episodes in the first 10k steps) to the best arm's mean at the budget (1); the per-task tables' aggregate
+  leaves them out.
 - Verdicts: the margin rule (10% of sac's mean at the budget; over tasks, of its mean normalised score),
   each checked at the two evaluations before; see [verdicts](verdicts.md).
 - Run: `python launch/sweep.py --sweep=sweeps/{name}.py --dir=benchmarks/results/{name}`.
@@ -65,9 +68,9 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     envs = sorted({e for e, _ in groups})
     rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
     paper = [e for e in PAPER_TASKS if len(at(groups.get((e, BASELINE), []), step))]  # sac's cells: a baseline.
-    norms, how = normalisers(groups, step, reference.normalise, paper)
-    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper))]
     runs = find_runs([directory])
+    norms, offsets, how = normalisers(groups, step, reference.normalise, paper, random_returns(runs))
+    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper, offsets))]
     returns = last_training_returns(runs, step, agent_label)
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
     default = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sspg-fixed", step))]
@@ -110,29 +113,42 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     return Study(name, title, claim, "\n".join(body), f"{name}.png")
 
 
-def normalisers(groups, step: int, reference: dict[str, float], envs: list[str]) -> tuple[dict[str, float], str]:
-    """Each task's normaliser for the claim over tasks, and a line saying which rule gave it: the reference's score
-    (SimbaV2's v4 SAC at 300k) where it has the task, else the size of sac's own mean at the budget (Reacher and
-    Swimmer are not in SimbaV2's baseline); a task where that is under 1 is left without one (None: it cannot be
-    in the aggregate, and the page says so)."""
-    norms, said = {}, []
+def normalisers(
+    groups, step: int, reference: dict[str, float], envs: list[str], random: dict[str, float]
+) -> tuple[dict[str, float], dict[str, float], str]:
+    """Each task's normaliser and offset for the claim over tasks, and a line saying which rule gave each.
+
+    Where the reference has the task (SimbaV2's v4 SAC at 300k): returns divided by its score, no offset. Where it
+    does not (Reacher and Swimmer are not in SimbaV2's baseline): returns less the uniform-random policy's
+    (`random`: its mean episode in the task's logs), divided by the best arm's mean at the budget less the same,
+    so 0 is acting at random and 1 the best arm here. Reacher's returns are negative, so a normaliser without the
+    offset would give sac a negative score and the margin (a tenth of sac's mean score over tasks) a meaningless
+    level. A task sac has not run, with no random episodes, or whose best arm is not above random gets none (it
+    cannot be in the aggregate, and the line says so)."""
+    norms, offsets, said = {}, {}, []
     for env in envs:
         name = env.split(":")[-1]
         if env in reference:
-            norms[env] = reference[env]
+            norms[env], offsets[env] = reference[env], 0.0
             said.append(f"{name} {reference[env]:g} (the reference)")
             continue
-        values = at(groups.get((env, BASELINE), []), step)
-        if not len(values):
+        if not len(at(groups.get((env, BASELINE), []), step)):
             said.append(f"{name} none yet (no reference figure, and sac has no cells)")
             continue
-        level = abs(float(values.mean()))
-        if level >= 1.0:
-            norms[env] = level
-            said.append(f"{name} {level:.3g} (|sac's mean|: no reference figure)")
-        else:
-            said.append(f"{name} none (no reference figure, and sac's mean is near zero)")
-    return norms, "; ".join(said)
+        if env not in random:
+            said.append(f"{name} none (no reference figure, and no uniform-random episodes in its logs)")
+            continue
+        means = [v.mean() for (e, _), seeds in groups.items() if e == env and len(v := at(seeds, step)) >= MIN_SEEDS]
+        best = max(means, default=random[env])
+        if best - random[env] <= 0:
+            said.append(f"{name} none (no reference figure, and no arm is above the uniform-random policy)")
+            continue
+        norms[env], offsets[env] = best - random[env], random[env]
+        said.append(
+            f"{name} {best - random[env]:.3g} (no reference figure: the best arm's mean, {best:.3g}, less the "
+            f"uniform-random policy's, {random[env]:.3g}, which is also subtracted from every score)"
+        )
+    return norms, offsets, "; ".join(said)
 
 
 def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
