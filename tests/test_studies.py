@@ -206,3 +206,17 @@ def test_a_task_sac_has_not_run_has_no_normaliser_yet_and_the_tables_aggregate_l
     text = tables(groups, [1000], Reference({"gym:Hopper-v5": 2160.0, "gym:Walker2d-v5": 2470.0}, ()))
     assert "Aggregate over 2 tasks" in text and "| sac | 2 x 5 |" in text
     assert "Left out of the aggregate: the reference has no normalising score for gym:Reacher-v5." in text
+
+
+def test_the_tables_aggregate_leaves_out_a_task_some_agents_have_not_run_rather_than_those_agents(tmp_path):
+    from eval.results.reference import Reference
+    from eval.results.tables import tables
+
+    level = [500, 510, 520, 530, 540]
+    cells = {(e, a): level for e in ("gym:Hopper-v5", "gym:Walker2d-v5") for a in ("sac", "sspg", "sspg-fixed")}
+    groups = _groups(tmp_path, {**cells, ("gym:Humanoid-v5", "sspg"): level})
+    scores = {"gym:Hopper-v5": 2160.0, "gym:Walker2d-v5": 2470.0, "gym:Humanoid-v5": 3015.0}
+    text = tables(groups, [1000], Reference(scores, ()))
+    assert "Aggregate over 2 tasks" in text and "| sspg-fixed | 2 x 5 |" in text and "| sac | 2 x 5 |" in text
+    assert "Left out of the aggregate: gym:Humanoid-v5 (some agents have not run it yet)." in text
+    assert "Not in the aggregate" not in text

@@ -8,6 +8,7 @@ the verdicts `eval.results.verdicts`'.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 
@@ -139,14 +140,20 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
         if len(envs) < 2:
             return [f"No aggregate: {left}.\n"]
     agents = sorted({a for e, a in groups if e in envs})
-    complete = [a for a in agents if all((e, a) in groups for e in envs)]
+    envs, complete = _coverage(groups, envs, agents)
+    if not complete:
+        return ["No aggregate yet: no agent has run two of the tasks.\n"]
+    behind = sorted({e for e, _ in groups} - set(envs) - set(unscored))
     finals, steps = {}, {}
     for env in envs:
         step = steps[env] = _budgets(groups, env, budgets)[-1]
         finals[env] = {a: at(groups[env, a], step) for a in complete}
         if any(len(v) == 0 for v in finals[env].values()):
             return [f"No aggregate yet: not every agent has step {step} on {env}.\n"]
-    note = f"Left out of the aggregate: {left}." if unscored else ""
+    said = [left] if unscored else []
+    if behind:
+        said.append(f"{', '.join(behind)} (some agents have not run {'it' if len(behind) == 1 else 'them'} yet)")
+    note = f"Left out of the aggregate: {'; '.join(said)}." if said else ""
     if reference.normalise:
         norm = {e: reference.normalise[e] for e in envs}
         used = {e: f"{norm[e]:g} (reference)" for e in envs}
@@ -158,15 +165,32 @@ def _aggregate(groups, budgets, reference: Reference) -> list[str]:
         why = {e: _near_zero(finals[e][best[e]], norm[e], largest) for e in envs}
         noisy = [e for e in envs if why[e]]
         if noisy:
-            note = "Left out of the aggregate, where dividing by the best mean would magnify noise: " + "; ".join(
-                f"{e} (best mean {norm[e]:.3g}, {why[e]})" for e in noisy
+            note += (
+                " " * bool(note) + "Left out of the aggregate, where dividing by the best mean would magnify noise: "
             )
+            note += "; ".join(f"{e} (best mean {norm[e]:.3g}, {why[e]})" for e in noisy)
             note += ". A reference file's normalising scores (--reference) would keep them."
             envs = [e for e in envs if e not in noisy]
             if len(envs) < 2:
                 return [f"No aggregate: fewer than 2 tasks are left. {note}\n"]
     lines = _aggregate_lines(envs, steps, finals, norm, used, complete, agents, reference)
     return lines + ([note] if note else []) + [""]
+
+
+def _coverage(groups, envs: list[str], agents: list[str]) -> tuple[list[str], list[str]]:
+    """The tasks and agents the aggregate holds: of every set of agents, the one whose tasks in common (at least 2)
+    cover the most task x agent cells, ties to more tasks. An arm run on one task only (a control) stays out
+    rather than shrinking the tasks to its one; a task whose other agents have not run yet (a study in progress)
+    stays out rather than shrinking the agents to those that have."""
+    if len(agents) > 12:  # 4096 subsets; past that, the agents run on every task.
+        return envs, [a for a in agents if all((e, a) in groups for e in envs)]
+    best: tuple[int, int, list[str], list[str]] = (0, 0, envs, [])
+    for size in range(len(agents), 0, -1):
+        for chosen in itertools.combinations(agents, size):
+            tasks = [e for e in envs if all((e, a) in groups for a in chosen)]
+            if len(tasks) >= 2 and (len(tasks) * size, len(tasks)) > best[:2]:
+                best = (len(tasks) * size, len(tasks), tasks, list(chosen))
+    return best[2], best[3]
 
 
 NEAR_ZERO_FRACTION = 0.01  # A best mean under this fraction of the largest task's is a normaliser near zero.
