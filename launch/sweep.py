@@ -30,6 +30,12 @@ _SWEEP = config_flags.DEFINE_config_file("sweep", None, "A sweep file, e.g. swee
 _DIR = flags.DEFINE_string("dir", None, "Where the cells' workdirs go: <dir>/<env>/<arm>/seed<k>.")
 _ADDRESS = flags.DEFINE_string("ray_address", "", "Empty: a local Ray; 'auto' or 'ray://host:port': a cluster.")
 _CONCURRENT = flags.DEFINE_integer("max_concurrent", 0, "Cells at a time; 0: what the CPUs hold at threads each.")
+_THREADS = flags.DEFINE_integer(
+    "threads",
+    0,
+    "Torch threads a cell, overriding its config's (a compute setting, resumable: not the sweep's identity); 0: "
+    "each config's own, 1 if unset.",
+)
 _RETRIES = flags.DEFINE_integer("max_retries", 2, "Retries of a failing cell before it is reported.")
 _GPUS = flags.DEFINE_float(
     "gpus_per_cell", 0.0, "GPUs each cell asks Ray for: > 0 with device='cuda' in the sweep's overrides, 0 on CPUs."
@@ -124,7 +130,7 @@ def _sweep(cells, directory: str, lock=None) -> int:
     for note in grid.time_limit_notes(todo):
         print(note, flush=True)
     for cell in todo:
-        cell.config["threads"] = cell.config["threads"] or 1  # torch's default would take every core.
+        cell.config["threads"] = _THREADS.value or cell.config["threads"] or 1  # torch's default: every core.
     threads = max(c.config["threads"] for c in todo)
     try:
         session = _start_ray(threads)

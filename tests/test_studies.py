@@ -27,19 +27,18 @@ def test_a_task_without_a_reference_is_scored_from_the_random_policy_to_its_best
     )
     envs = ["gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5"]
     random = {"gym:Reacher-v5": -43.0, "gym:Swimmer-v5": 0.5}
-    norms, offsets, how = gym.normalisers(groups, 1000, {"gym:Hopper-v5": 2160.0}, envs, random)
+    norms, how = gym.normalisers(groups, 1000, {"gym:Hopper-v5": 2160.0}, envs, random)
     assert norms == {"gym:Hopper-v5": 2160.0, "gym:Reacher-v5": pytest.approx(40.0)}  # sspg's -3 less -43.
-    assert offsets == {"gym:Hopper-v5": 0.0, "gym:Reacher-v5": -43.0}
     assert "Reacher-v5 40 (no reference figure: the best arm's mean, -3, less the uniform-random policy's, -43" in how
     assert "Swimmer-v5 none (no reference figure, and no arm is above the uniform-random policy)" in how
-    assert cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs, offsets) is None  # Swimmer has none.
-    # Reacher's negative returns are offset: sac's score there is (-5 + 43) / 40, not -5 / 40, so the margin's
-    # level over the two tasks is positive and a tenth of it.
-    both = cmp.aggregate_comparison(groups, 1000, "sspg", "sac", norms, envs[1:2] + envs[:1], offsets)
+    assert cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs) is None  # Swimmer has none.
+    both = cmp.aggregate_comparison(groups, 1000, "sspg", "sac", norms, envs[1:2] + envs[:1])
     assert both is None  # Hopper has no sspg: the aggregate needs both arms on every task.
-    level = cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs[:2], offsets)
-    assert level.verdict.margin == pytest.approx(0.1 * (510 / 2160 + 38 / 40) / 2)
-    _, _, none = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {})
+    # The margin over tasks is the mean of each task's own (a tenth of |sac's mean|) over its normaliser: Reacher's
+    # negative returns keep their margin's size, 0.5 of 40, rather than turning the mean level negative.
+    level = cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs[:2])
+    assert level.verdict.margin == pytest.approx(0.1 * (510 / 2160 + 5 / 40) / 2)
+    _, none = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {})
     assert none == "Reacher-v5 none (no reference figure, and no uniform-random episodes in its logs)"
 
 
@@ -201,7 +200,7 @@ def test_a_task_sac_has_not_run_has_no_normaliser_yet_and_the_tables_aggregate_l
     level = [500, 510, 520, 530, 540]
     cells = {(e, a): level for e in ("gym:Hopper-v5", "gym:Walker2d-v5") for a in ("sac", "sspg")}
     groups = _groups(tmp_path, {**cells, ("gym:Reacher-v5", "sspg"): [-5.0, -4.0, -6.0, -5.0, -4.5]})
-    norms, _, how = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {"gym:Reacher-v5": -43.0})
+    norms, how = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {"gym:Reacher-v5": -43.0})
     assert norms == {} and how == "Reacher-v5 none yet (no reference figure, and sac has no cells)"
     text = tables(groups, [1000], Reference({"gym:Hopper-v5": 2160.0, "gym:Walker2d-v5": 2470.0}, ()))
     assert "Aggregate over 2 tasks" in text and "| sac | 2 x 5 |" in text

@@ -90,21 +90,14 @@ def comparison(groups, env: str, arm: str, baseline: str, step: int) -> Comparis
 
 
 def aggregate_comparison(
-    groups,
-    step: int,
-    arm: str,
-    baseline: str,
-    normalise: dict[str, float],
-    envs: list[str],
-    offsets: dict[str, float] | None = None,
+    groups, step: int, arm: str, baseline: str, normalise: dict[str, float], envs: list[str]
 ) -> Comparison | None:
     """`arm - baseline` over `envs`: the mean over tasks of each task's difference divided by `normalise[env]`,
-    seeds resampled within each task, the margin `MARGIN` of the baseline's mean normalised score (a task's score
-    `(return - offsets[env]) / normalise[env]`, offset 0 unless given: it cancels in a difference, not in the
-    margin's level); None where a task lacks either arm at `step`. Its steadiness is read at the evaluations before
-    `step` all tasks reached."""
-    offsets = offsets or {}
-
+    seeds resampled within each task; its margin the mean over tasks of each task's own margin (`MARGIN` of the
+    size of the baseline's mean there) divided by the same normaliser, which is `MARGIN` of the baseline's mean
+    normalised score where its returns are positive, and stays each task's own where they are not (Reacher's).
+    None where a task lacks either arm at `step`. Its steadiness is read at the evaluations before `step` all
+    tasks reached."""
     if any(e not in normalise for e in envs):
         return None  # A task without a normaliser cannot be averaged in.
 
@@ -113,7 +106,7 @@ def aggregate_comparison(
         if not envs or any(min(len(x), len(y)) < MIN_SEEDS for x, y in pairs):
             return None
         norms = [normalise[e] for e in envs]
-        level = float(np.mean([(y.mean() - offsets.get(e, 0.0)) / n for e, (_, y), n in zip(envs, pairs, norms)]))
+        level = float(np.mean([abs(y.mean()) / n for (_, y), n in zip(pairs, norms)]))  # Each task's margin.
         seeds = (min(len(x) for x, _ in pairs), min(len(y) for _, y in pairs))
         return Verdict(*aggregate_difference(pairs, norms), MARGIN * abs(level) or 1e-12), seeds
 

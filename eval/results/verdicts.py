@@ -8,7 +8,9 @@ The rule (for `arm - baseline`, a 95% interval `[low, high]` and a margin `m > 0
     undecided   low <= -m and high >= 0       the data allow both "no worse" and "worse by more than m"
 
 The margin, declared once for every table, aggregate and claim of the pages: `MARGIN` (10%) of the
-baseline's mean at that budget, on a task's returns or on the aggregate's normalised scores. Why 10%:
+size of the baseline's mean at that budget on a task's returns; over tasks, the mean of the tasks' margins,
+each divided by the task's normaliser (the same as 10% of the baseline's mean normalised score where its
+returns are positive; a task of negative returns, Reacher's, keeps its own margin's size). Why 10%:
 it is well under the gaps between SAC implementations that the pages report (our SAC is 13-50% under
 SimbaV2's v4 figures at 100k on the four Gymnasium tasks), so an arm called comparable is closer to
 our SAC than SAC implementations are to each other; and a tenth of the return is about the most a

@@ -40,10 +40,11 @@ PROTOCOL = """\
 - Published SAC figures and the aggregate's normalisers: SimbaV2's SAC baseline on Gym **v4** (the same
   robots; v5 fixes bugs and changes some defaults), the mean of 10 seeds at the step shown
   (`eval/results/references/gym.json` says where each figure comes from). Reacher and Swimmer are not in
-  SimbaV2's baseline: the claim's aggregate scores them from the uniform-random policy's return (0, its
-  episodes in the first 10k steps) to the best arm's mean at the budget (1); the per-task tables' aggregate
-  leaves them out.
-- Verdicts: the margin rule (10% of sac's mean at the budget; over tasks, of its mean normalised score),
+  SimbaV2's baseline: the claim's aggregate divides their differences by the range the arms learned over (the
+  best arm's mean at the budget less the uniform-random policy's return, its episodes in the first 10k steps);
+  the per-task tables' aggregate leaves them out.
+- Verdicts: the margin rule (10% of the size of sac's mean at the budget; over tasks, the mean of the tasks'
+  margins, each divided by its normaliser),
   each checked at the two evaluations before; see [verdicts](verdicts.md).
 - Run: `python launch/sweep.py --sweep=sweeps/{name}.py --dir=benchmarks/results/{name}`.
 """
@@ -69,8 +70,8 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     rows = [r for arm in ARMS for env in envs if (r := cmp.comparison(groups, env, arm, BASELINE, step))]
     paper = [e for e in PAPER_TASKS if len(at(groups.get((e, BASELINE), []), step))]  # sac's cells: a baseline.
     runs = find_runs([directory])
-    norms, offsets, how = normalisers(groups, step, reference.normalise, paper, random_returns(runs))
-    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper, offsets))]
+    norms, how = normalisers(groups, step, reference.normalise, paper, random_returns(runs))
+    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper))]
     returns = last_training_returns(runs, step, agent_label)
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
     default = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sspg-fixed", step))]
@@ -115,21 +116,20 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
 
 def normalisers(
     groups, step: int, reference: dict[str, float], envs: list[str], random: dict[str, float]
-) -> tuple[dict[str, float], dict[str, float], str]:
-    """Each task's normaliser and offset for the claim over tasks, and a line saying which rule gave each.
+) -> tuple[dict[str, float], str]:
+    """Each task's normaliser for the claim over tasks, and a line saying which rule gave each.
 
-    Where the reference has the task (SimbaV2's v4 SAC at 300k): returns divided by its score, no offset. Where it
-    does not (Reacher and Swimmer are not in SimbaV2's baseline): returns less the uniform-random policy's
-    (`random`: its mean episode in the task's logs), divided by the best arm's mean at the budget less the same,
-    so 0 is acting at random and 1 the best arm here. Reacher's returns are negative, so a normaliser without the
-    offset would give sac a negative score and the margin (a tenth of sac's mean score over tasks) a meaningless
-    level. A task sac has not run, with no random episodes, or whose best arm is not above random gets none (it
+    Where the reference has the task (SimbaV2's v4 SAC at 300k): its score. Where it does not (Reacher and Swimmer
+    are not in SimbaV2's baseline): the range this study's arms learned over, the best arm's mean at the budget
+    less the uniform-random policy's return (`random`: its mean episode in the task's logs). Reacher's returns are
+    negative and near zero at their best, so dividing by a return (sac's, or the best arm's) would not give a
+    scale. A task sac has not run, with no random episodes, or whose best arm is not above random gets none (it
     cannot be in the aggregate, and the line says so)."""
-    norms, offsets, said = {}, {}, []
+    norms, said = {}, []
     for env in envs:
         name = env.split(":")[-1]
         if env in reference:
-            norms[env], offsets[env] = reference[env], 0.0
+            norms[env] = reference[env]
             said.append(f"{name} {reference[env]:g} (the reference)")
             continue
         if not len(at(groups.get((env, BASELINE), []), step)):
@@ -143,12 +143,12 @@ def normalisers(
         if best - random[env] <= 0:
             said.append(f"{name} none (no reference figure, and no arm is above the uniform-random policy)")
             continue
-        norms[env], offsets[env] = best - random[env], random[env]
+        norms[env] = best - random[env]
         said.append(
             f"{name} {best - random[env]:.3g} (no reference figure: the best arm's mean, {best:.3g}, less the "
-            f"uniform-random policy's, {random[env]:.3g}, which is also subtracted from every score)"
+            f"uniform-random policy's, {random[env]:.3g})"
         )
-    return norms, offsets, "; ".join(said)
+    return norms, "; ".join(said)
 
 
 def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:

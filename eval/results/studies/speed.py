@@ -133,6 +133,15 @@ SECTIONS = [
         "cells of one thread, so `sweeps/dmc100k.py` runs its cells that way.",
     ),
     (
+        "cell_layout_humanoid",
+        "The same for Humanoid-v5 in float32, as `sweeps/gym100k.py` runs it",
+        "bash benchmarks/record.sh cell_layout_humanoid python benchmarks/cell_layout.py --env gym:Humanoid-v5 "
+        "--seeds 5 --steps 1000 --rounds 2 --precision float32",
+        "On the AVX2 EPYC one process on both threads gives 0.92x what two one-thread processes give together, so a "
+        "Humanoid cell alone at two threads runs about 1.8x as fast as beside another (about 14 steps a second): "
+        "it finishes from 0 inside a session, which two at a time (about 3.3 h a cell) does not.",
+    ),
+    (
         "seed_group_profile",
         "Where a seed group's training step goes (torch profiler, Walker2d-v5, K=5 float32 and bfloat16, K=1)",
         "bash benchmarks/record.sh seed_group_profile bash -c 'for p in float32 bfloat16; do python "
