@@ -380,14 +380,17 @@ def test_a_local_rays_token_lives_only_as_long_as_it(monkeypatch):
     assert "RAY_AUTH_TOKEN" not in os.environ
 
 
-def test_seed_groups_run_as_one_cell_each_and_the_table_counts_every_seed(tmp_path):
+def test_seed_groups_run_as_one_cell_each_at_the_threads_asked_and_the_table_counts_every_seed(tmp_path):
     directory = str(tmp_path / "out")
     overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
     path = _sweep_file(tmp_path, seeds=(0, 1, 2), seeds_per_cell=2, overrides=overrides)
-    done = _sweep(f"--sweep={path}", f"--dir={directory}")
+    done = _sweep(f"--sweep={path}", f"--dir={directory}", "--threads=2", "--max_concurrent=1")
     assert done.returncode == 0, done.stdout + done.stderr
     cells = os.path.join(directory, "dmc_cartpole-swingup", "sspg")
     assert sorted(os.listdir(cells)) == ["seed2", "seeds0-1"]  # Two cells: a group of two, and one seed.
+    for cell in ("seeds0-1", "seed2"):  # --threads overrides the configs' one thread, and each record says so.
+        with open(os.path.join(cells, cell, "cell.json")) as f:
+            assert json.load(f)["threads"] == 2
     assert "seeds 0-1" in done.stdout
     for seed_dir in ("seeds0-1/seed0", "seeds0-1/seed1", "seed2"):
         assert len(_rows(os.path.join(cells, seed_dir, "metrics", "eval.csv"))) == 2
