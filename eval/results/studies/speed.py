@@ -139,7 +139,8 @@ SECTIONS = [
         "--seeds 5 --steps 1000 --rounds 2 --precision float32",
         "On the AVX2 EPYC one process on both threads gives 0.92x what two one-thread processes give together, so a "
         "Humanoid cell alone at two threads runs about 1.8x as fast as beside another (about 14 steps a second): "
-        "it finishes from 0 inside a session, which two at a time (about 3.3 h a cell) does not.",
+        "it finishes from 0 inside a session (about 2 h), which two at a time (about 7.6 steps a second a cell, "
+        "3.7 h) does not.",
     ),
     (
         "seed_group_profile",
