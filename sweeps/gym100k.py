@@ -33,7 +33,8 @@ EPYC with AVX2 only, Reacher-v5 `sac` and `sspg-fixed` took 6894 s and 6971 s fr
 a cell, 1.9 h). A partial cell survives only on a machine kept to the next session: the partial Reacher-v5 `sac`
 (34.8k) and Humanoid-v5 `sspg` (30.6k) cells of one session were lost to a fresh machine. Humanoid-v5
 two at a time would take about 3.7 h a cell (7.6 steps a second, below), more than a session. So a Humanoid
-cell runs alone on both cores: on the AVX2 EPYC, `benchmarks/cell_layout.py --env gym:Humanoid-v5 --precision float32` gives a five-seed Humanoid group
+cell runs alone on both cores: on the AVX2 EPYC, `benchmarks/cell_layout.py --env gym:Humanoid-v5 --precision
+float32` gives a five-seed Humanoid group
 about 69 seed-steps a second on two threads in one process against 76 in all for two one-thread processes (1.09x,
 two rounds; `benchmarks/results/cell_layout_humanoid.txt`), so one cell at two threads runs about 14 steps a
 second, about 2 h: one cell a session, finished from 0 on a fresh machine, 5 seeds kept, at the cost of 9% of the
