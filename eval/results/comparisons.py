@@ -106,9 +106,9 @@ def aggregate_comparison(
         if not envs or any(min(len(x), len(y)) < MIN_SEEDS for x, y in pairs):
             return None
         norms = [normalise[e] for e in envs]
-        level = float(np.mean([abs(y.mean()) / n for (_, y), n in zip(pairs, norms)]))  # Each task's margin.
+        level = float(np.mean([abs(y.mean()) / n for (_, y), n in zip(pairs, norms)]))  # Mean task margin / MARGIN.
         seeds = (min(len(x) for x, _ in pairs), min(len(y) for _, y in pairs))
-        return Verdict(*aggregate_difference(pairs, norms), MARGIN * abs(level) or 1e-12), seeds
+        return Verdict(*aggregate_difference(pairs, norms), MARGIN * level or 1e-12), seeds
 
     found = at_step(step)
     if found is None:

@@ -16,46 +16,44 @@ from eval.results.reference import Published
 EPISODE = 1000  # The longest episode: a seed's last episode by a budget must end within this many steps of it.
 
 
+def _episodes(run: str) -> tuple[dict | None, list[tuple[int, float]]]:
+    """A run's config and its training episodes as `(step at the end, return)`, in order; `[]` without a train.csv."""
+    from launch.loggers import read_rows
+    from launch.training.resolve import read_config_json
+
+    path = os.path.join(run, "metrics", "train.csv")
+    if not os.path.exists(path):
+        return read_config_json(run), []
+    _, rows = read_rows(path)
+    episodes = [
+        (int(float(r["step"])), float(r["episode_return"])) for r in rows if r.get("episode_return") not in (None, "")
+    ]
+    return read_config_json(run), episodes
+
+
 def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[str, np.ndarray]]:
     """`{env: {arm: [seeds]}}`: each seed's return of its last training episode ending by `step`.
 
     A seed counts when that episode ends within `EPISODE` steps of `step`, so a seed short of the
     budget is left out. `label(config)` names a run's arm.
     """
-    from launch.loggers import read_rows
-    from launch.training.resolve import read_config_json
-
     out: dict[str, dict[str, list[float]]] = {}
     for run in runs:
-        config = read_config_json(run)
-        path = os.path.join(run, "metrics", "train.csv")
-        if not os.path.exists(path):
-            continue
-        _, rows = read_rows(path)
-        rows = [r for r in rows if int(float(r["step"])) <= step and r.get("episode_return") not in (None, "")]
-        if config and rows and int(float(rows[-1]["step"])) >= step - EPISODE:
-            out.setdefault(config["env"], {}).setdefault(label(config), []).append(float(rows[-1]["episode_return"]))
+        config, episodes = _episodes(run)
+        episodes = [(end, ret) for end, ret in episodes if end <= step]
+        if config and episodes and episodes[-1][0] >= step - EPISODE:
+            out.setdefault(config["env"], {}).setdefault(label(config), []).append(episodes[-1][1])
     return {env: {arm: np.asarray(v) for arm, v in arms.items()} for env, arms in out.items()}
 
 
 def random_returns(runs: list[str]) -> dict[str, float]:
     """`{env: mean return}` of the uniform-random policy: every training episode that ends by its run's
     `start_steps`, when actions are drawn uniformly from the action space, pooled over the task's runs."""
-    from launch.loggers import read_rows
-    from launch.training.resolve import read_config_json
-
     pooled: dict[str, list[float]] = {}
     for run in runs:
-        config = read_config_json(run)
-        path = os.path.join(run, "metrics", "train.csv")
-        if not config or not config.get("start_steps") or not os.path.exists(path):
-            continue
-        _, rows = read_rows(path)
-        pooled.setdefault(config["env"], []).extend(
-            float(r["episode_return"])
-            for r in rows
-            if r.get("episode_return") not in (None, "") and int(float(r["step"])) <= config["start_steps"]
-        )
+        config, episodes = _episodes(run)
+        if config and config.get("start_steps"):
+            pooled.setdefault(config["env"], []).extend(ret for end, ret in episodes if end <= config["start_steps"])
     return {env: float(np.mean(v)) for env, v in pooled.items() if v}
 
 
