@@ -65,7 +65,7 @@ def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_compa
         cells[(env, "sspg-fixed")] = [v - 200 for v in near] if env == "gym:Ant-v5" else near
     groups = _groups(tmp_path, cells)
     rows = [r for a in gym.ARMS for e in gym.PAPER_TASKS if (r := cmp.comparison(groups, e, a, "sac", 1000))]
-    table = gym._claim_table(rows, [], list(gym.PAPER_TASKS))
+    table = gym._claim_table(rows, {})
     lines = {line.split(" | ")[0]: line for line in table.splitlines() if line.startswith("| sspg")}
     assert "| **holds** |" in lines["| sspg"]
     assert "| **fails** |" in lines["| sspg-fixed"] and "behind" in lines["| sspg-fixed"]
@@ -73,9 +73,28 @@ def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_compa
     assert "| **not decided yet** |" in five  # One of the six has no cells.
 
 
+def test_an_arm_missing_a_task_sac_has_is_aggregated_over_the_rest_and_names_them(tmp_path):
+    near = [500, 505, 510, 515, 520]
+    paper = ["gym:Ant-v5", "gym:Hopper-v5", "gym:Walker2d-v5"]
+    cells = {(e, "sac"): near for e in paper} | {(e, "sspg"): near for e in paper}
+    cells |= {("gym:Ant-v5", "sspg-fixed"): near, ("gym:Hopper-v5", "sspg-fixed"): near}  # Walker2d still running.
+    cells |= {("gym:Ant-v5", "sac-alone"): near}
+    groups = _groups(tmp_path, cells)
+    norms = dict.fromkeys(paper, 1000.0)
+    everywhere, three = gym._aggregate(groups, 1000, "sspg", norms, paper)
+    assert (everywhere.env, three) == ("all 3 tasks", 3)
+    fewer, two = gym._aggregate(groups, 1000, "sspg-fixed", norms, paper)
+    assert (fewer.env, two) == ("all 2 tasks (Ant-v5, Hopper-v5)", 2)
+    assert fewer.verdict.word == "comparable"
+    assert gym._aggregate(groups, 1000, "sac-alone", norms, paper) is None  # One task is not an aggregate.
+    rows = [r for e in paper if (r := cmp.comparison(groups, e, "sspg-fixed", "sac", 1000))]
+    table = gym._claim_table(rows, {"sspg-fixed": (fewer, two)})
+    assert "comparable (+0.000 [" in table and "]) over 2 |" in table
+
+
 def _claim_from(groups, envs):
     rows = [r for e in envs if (r := cmp.comparison(groups, e, "sspg", "sac", 1000))]
-    return gym._claim_table(rows, [], list(envs))
+    return gym._claim_table(rows, {})
 
 
 @pytest.mark.parametrize(

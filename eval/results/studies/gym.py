@@ -71,12 +71,12 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     paper = [e for e in PAPER_TASKS if len(at(groups.get((e, BASELINE), []), step))]  # sac's cells: a baseline.
     runs = find_runs([directory])
     norms, how = normalisers(groups, step, reference.normalise, paper, random_returns(runs))
-    overall = [r for arm in ARMS if (r := cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, paper))]
+    overall = {arm: r for arm in ARMS if (r := _aggregate(groups, step, arm, norms, paper))}
     returns = last_training_returns(runs, step, agent_label)
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
     default = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sspg-fixed", step))]
     machines = machines_table([c.workdir for c in cells])
-    claim = _claim_table(rows, overall, paper)
+    claim = _claim_table(rows, overall)
     published = reference.training[0] if reference.training else None
     body = [
         "## Protocol\n",
@@ -90,9 +90,9 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
         claim,
         "Each task, each arm against sac:\n",
         cmp.table(_outside(rows)),
-        f"Over the paper's tasks where sac has cells ({', '.join(e.split(':')[-1] for e in paper)}; each task's "
-        f"difference divided by its normaliser: {how}):\n",
-        cmp.table(overall, digits=3),
+        f"Over the paper's tasks where sac has cells ({', '.join(e.split(':')[-1] for e in paper)}; an arm over "
+        f"those it has cells on too, named where fewer; each task's difference divided by its normaliser: {how}):\n",
+        cmp.table([r for r, _ in overall.values()], digits=3),
         "## Our SAC against published SAC\n",
         "A claim against a weaker SAC than the field's says less; the SAC parity study "
         "([sac_parity](sac_parity.md)) measures a peer on this protocol.\n",
@@ -151,6 +151,25 @@ def normalisers(
     return norms, "; ".join(said)
 
 
+def _aggregate(
+    groups, step: int, arm: str, norms: dict[str, float], paper: list[str]
+) -> tuple[cmp.Comparison, int] | None:
+    """`arm - sac` over the paper's tasks where both have cells at `step`, and how many tasks that is, so an arm
+    still running a task sac has finished keeps its aggregate over the rest; its task column names them where they
+    are fewer than sac's."""
+    import dataclasses
+
+    mine = [e for e in paper if len(at(groups.get((e, arm), []), step))]
+    if len(mine) < 2:
+        return None  # One task is its own row, not an aggregate.
+    found = cmp.aggregate_comparison(groups, step, arm, BASELINE, norms, mine)
+    if found is None:
+        return None
+    if mine != paper:
+        found = dataclasses.replace(found, env=f"{found.env} ({', '.join(e.split(':')[-1] for e in mine)})")
+    return found, len(mine)
+
+
 def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
     """Rows with a task outside the paper's claim labelled as such."""
     import dataclasses
@@ -158,7 +177,7 @@ def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
     return [r if r.env in PAPER_TASKS else dataclasses.replace(r, env=r.env + " (outside the claim)") for r in rows]
 
 
-def _claim_table(rows: list[cmp.Comparison], overall: list[cmp.Comparison], paper: list[str]) -> str:
+def _claim_table(rows: list[cmp.Comparison], overall: dict[str, tuple[cmp.Comparison, int]]) -> str:
     """Per arm: each paper task's verdict, the claim over the paper's tasks, and over them in aggregate."""
     names = [e.split(":")[-1] for e in PAPER_TASKS]
     lines = [
@@ -174,8 +193,8 @@ def _claim_table(rows: list[cmp.Comparison], overall: list[cmp.Comparison], pape
             for e in PAPER_TASKS
         ]
         claimed = cmp.claim([mine[e] for e in PAPER_TASKS if e in mine], len(PAPER_TASKS))
-        agg = next((r for r in overall if r.arm == arm), None)
-        overall_word = f"{agg.verdict.word} ({agg.verdict.shown(3)})" if agg else "-"
+        agg, tasks = overall.get(arm, (None, 0))
+        overall_word = f"{agg.verdict.word} ({agg.verdict.shown(3)}) over {tasks}" if agg else "-"
         lines.append(f"| {arm} | " + " | ".join(cells) + f" | **{claimed}** | {overall_word} |")
     lines.append(
         "\nA task's verdict is the margin rule's at the budget; `(unsteady)`: one of the two evaluations before it "
