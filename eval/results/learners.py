@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 
 import numpy as np
 
@@ -39,23 +38,19 @@ class LearnerStats:
 def learner_stats(dirs: list[str], step: int) -> dict[tuple[str, str], LearnerStats]:
     """`{(env, arm): LearnerStats}` from the runs under `dirs` whose training reached `step`.
 
-    A seed counts when its last episode before `step` (an episode is at most 1000 steps) ends within
-    1000 steps of it, so a seed short of the budget is left out.
+    A seed counts by `training.last_episode`'s rule, so a seed short of the budget is left out.
     """
     import environments
     from eval.plot import agent_label, find_runs
-    from launch.loggers import read_rows
-    from launch.training.resolve import read_config_json
+    from eval.results.training import episodes, last_episode
 
     rows: dict[tuple[str, str], list[dict]] = {}
     configs: dict[tuple[str, str], dict] = {}
     for run in find_runs(dirs):
-        config = read_config_json(run)
-        _, train = read_rows(os.path.join(run, "metrics", "train.csv"))
-        last = [r for r in train if int(float(r["step"])) <= step]
-        if config and last and int(float(last[-1]["step"])) >= step - 1000:
+        config, train = episodes(run)
+        if config and (last := last_episode(train, step)):
             key = (config["env"], agent_label(config))
-            rows.setdefault(key, []).append(last[-1])
+            rows.setdefault(key, []).append(last)
             configs[key] = config["agent"]
     dims = {env: environments.make(env, seed=0).action_spec().shape[0] for env, _ in rows}
     out = {}

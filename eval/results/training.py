@@ -16,8 +16,8 @@ from eval.results.reference import Published
 EPISODE = 1000  # The longest episode: a seed's last episode by a budget must end within this many steps of it.
 
 
-def _episodes(run: str) -> tuple[dict | None, list[tuple[int, float]]]:
-    """A run's config and its training episodes as `(step at the end, return)`, in order; `[]` without a train.csv."""
+def episodes(run: str) -> tuple[dict | None, list[dict[str, str]]]:
+    """A run's config and its train.csv rows, one an episode, in order; `[]` without a train.csv."""
     from launch.loggers import read_rows
     from launch.training.resolve import read_config_json
 
@@ -25,24 +25,24 @@ def _episodes(run: str) -> tuple[dict | None, list[tuple[int, float]]]:
     if not os.path.exists(path):
         return read_config_json(run), []
     _, rows = read_rows(path)
-    episodes = [
-        (int(float(r["step"])), float(r["episode_return"])) for r in rows if r.get("episode_return") not in (None, "")
-    ]
-    return read_config_json(run), episodes
+    return read_config_json(run), [r for r in rows if r.get("episode_return") not in (None, "")]
+
+
+def last_episode(rows: list[dict[str, str]], step: int) -> dict[str, str] | None:
+    """The row of the last episode ending by `step`; None where it ends more than `EPISODE` steps before `step`
+    (a seed short of the budget), so every table reads a budget by one rule."""
+    by = [r for r in rows if int(float(r["step"])) <= step]
+    return by[-1] if by and int(float(by[-1]["step"])) >= step - EPISODE else None
 
 
 def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[str, np.ndarray]]:
-    """`{env: {arm: [seeds]}}`: each seed's return of its last training episode ending by `step`.
-
-    A seed counts when that episode ends within `EPISODE` steps of `step`, so a seed short of the
-    budget is left out. `label(config)` names a run's arm.
-    """
+    """`{env: {arm: [seeds]}}`: each seed's return of its last training episode ending by `step` (`last_episode`:
+    a seed short of the budget is left out). `label(config)` names a run's arm."""
     out: dict[str, dict[str, list[float]]] = {}
     for run in runs:
-        config, episodes = _episodes(run)
-        episodes = [(end, ret) for end, ret in episodes if end <= step]
-        if config and episodes and episodes[-1][0] >= step - EPISODE:
-            out.setdefault(config["env"], {}).setdefault(label(config), []).append(episodes[-1][1])
+        config, rows = episodes(run)
+        if config and (last := last_episode(rows, step)):
+            out.setdefault(config["env"], {}).setdefault(label(config), []).append(float(last["episode_return"]))
     return {env: {arm: np.asarray(v) for arm, v in arms.items()} for env, arms in out.items()}
 
 
@@ -51,9 +51,10 @@ def random_returns(runs: list[str]) -> dict[str, float]:
     `start_steps`, when actions are drawn uniformly from the action space, pooled over the task's runs."""
     pooled: dict[str, list[float]] = {}
     for run in runs:
-        config, episodes = _episodes(run)
+        config, rows = episodes(run)
         if config and config.get("start_steps"):
-            pooled.setdefault(config["env"], []).extend(ret for end, ret in episodes if end <= config["start_steps"])
+            ends = [r for r in rows if int(float(r["step"])) <= config["start_steps"]]
+            pooled.setdefault(config["env"], []).extend(float(r["episode_return"]) for r in ends)
     return {env: float(np.mean(v)) for env, v in pooled.items() if v}
 
 
