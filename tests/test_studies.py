@@ -71,6 +71,9 @@ def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_compa
     assert "| **fails** |" in lines["| sspg-fixed"] and "behind" in lines["| sspg-fixed"]
     five = _claim_from(groups, gym.PAPER_TASKS[:5])
     assert "| **not decided yet** |" in five  # One of the six has no cells.
+    assert five.count("| no cells |") == 1
+    waiting = gym._claim_table(rows[:5], {}, frozenset({(gym.PAPER_TASKS[5], "sspg")}))
+    assert "| no sac cells yet | **not decided yet** |" in waiting  # The arm ran it; sac has not yet.
 
 
 def test_an_arm_missing_a_task_sac_has_is_aggregated_over_the_rest_and_names_them(tmp_path):

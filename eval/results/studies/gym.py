@@ -76,7 +76,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,)) -> Study:
     training = training_comparisons(runs, step, EVERY, agent_label, ARMS, BASELINE)
     default = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sspg-fixed", step))]
     machines = machines_table([c.workdir for c in cells])
-    claim = _claim_table(rows, overall)
+    claim = _claim_table(rows, overall, frozenset(key for key, seeds in groups.items() if len(at(seeds, step))))
     published = reference.training[0] if reference.training else None
     body = [
         "## Protocol\n",
@@ -177,8 +177,13 @@ def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
     return [r if r.env in PAPER_TASKS else dataclasses.replace(r, env=r.env + " (outside the claim)") for r in rows]
 
 
-def _claim_table(rows: list[cmp.Comparison], overall: dict[str, tuple[cmp.Comparison, int]]) -> str:
-    """Per arm: each paper task's verdict, the claim over the paper's tasks, and over them in aggregate."""
+def _claim_table(
+    rows: list[cmp.Comparison], overall: dict[str, tuple[cmp.Comparison, int]], finished: frozenset = frozenset()
+) -> str:
+    """Per arm: each paper task's verdict, the claim over the paper's tasks, and over them in aggregate.
+
+    `finished` holds the `(task, arm)` pairs with seeds at the budget, so a task the arm has finished and sac has
+    not reads as waiting on sac rather than as having no cells."""
     names = [e.split(":")[-1] for e in PAPER_TASKS]
     lines = [
         "| arm - sac | " + " | ".join(names) + " | the claim over the paper's 6 | over its tasks with cells |",
@@ -189,7 +194,11 @@ def _claim_table(rows: list[cmp.Comparison], overall: dict[str, tuple[cmp.Compar
         if not mine:
             continue
         cells = [
-            f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)") if e in mine else "no cells"
+            f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)")
+            if e in mine
+            else "no sac cells yet"
+            if (e, arm) in finished
+            else "no cells"
             for e in PAPER_TASKS
         ]
         claimed = cmp.claim([mine[e] for e in PAPER_TASKS if e in mine], len(PAPER_TASKS))
