@@ -41,7 +41,9 @@ about 69 seed-steps a second on two threads in one process against 76 in all for
 two rounds; `benchmarks/results/cell_layout_humanoid.txt`), so one cell at two threads runs about 14 steps a
 second, about 2 h: one cell a session, finished from 0 on a fresh machine, 5 seeds kept, at the cost of 9% of the
 machine's throughput. Run each with `--threads=2 --max_concurrent=1`; its `cell.json` records
-the threads. Its measured time replaces this estimate when the first one finishes.
+the threads. Measured: Humanoid-v5 `sspg`, alone at two threads from 0 on a fresh AVX2 EPYC, took 6819 s
+(about 14.7 steps a second, 1.9 h with its evaluations), inside a session with an hour to spare. So each
+Humanoid cell is one session's run, started first thing.
 """
 
 from ml_collections import config_dict
