@@ -33,7 +33,7 @@ EPYC with AVX2 only, Reacher-v5 `sac` and `sspg-fixed` took 6894 s and 6971 s fr
 a cell, 1.9 h); Swimmer-v5 `sspg` and `sac` took 7062 s and 7080 s from 0 there (about 14 steps a second a
 cell, 2 h), and Swimmer-v5 `sspg-fixed`, resumed at step 27800, ran the rest in 4850 s (about 15 steps a
 second). A partial cell survives only on a machine kept to the next session: the partial Reacher-v5 `sac`
-(34.8k) and Humanoid-v5 `sspg` (30.6k, and later 37k) cells were lost to fresh machines. Humanoid-v5
+(34.8k) and Humanoid-v5 `sspg` (30.6k, and later about 37k) cells were lost to fresh machines. Humanoid-v5
 two at a time would take about 3.7 h a cell (7.6 steps a second, below), more than a session. So a Humanoid
 cell runs alone on both cores: on the AVX2 EPYC, `benchmarks/cell_layout.py --env gym:Humanoid-v5 --precision
 float32` gives a five-seed Humanoid group

@@ -72,7 +72,9 @@ def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_compa
     five = _claim_from(groups, gym.PAPER_TASKS[:5])
     assert "| **not decided yet** |" in five  # One of the six has no cells.
     assert five.count("| no cells |") == 1
-    waiting = gym._claim_table(rows[:5], {}, frozenset({(gym.PAPER_TASKS[5], "sspg")}))
+    humanoid = gym.PAPER_TASKS[5]
+    sspg_but_humanoid = [r for r in rows if r.arm == "sspg" and r.env != humanoid]
+    waiting = gym._claim_table(sspg_but_humanoid, {}, frozenset({(humanoid, "sspg")}))
     assert "| no sac cells yet | **not decided yet** |" in waiting  # The arm ran it; sac has not yet.
 
 

@@ -177,6 +177,13 @@ def _outside(rows: list[cmp.Comparison]) -> list[cmp.Comparison]:
     return [r if r.env in PAPER_TASKS else dataclasses.replace(r, env=r.env + " (outside the claim)") for r in rows]
 
 
+def _verdict_cell(row: cmp.Comparison | None, arm_finished: bool) -> str:
+    """One task's cell in the claim table: its verdict, or why it has none."""
+    if row is None:
+        return "no sac cells yet" if arm_finished else "no cells"
+    return row.verdict.word + ("" if row.steady else " (unsteady)")
+
+
 def _claim_table(
     rows: list[cmp.Comparison], overall: dict[str, tuple[cmp.Comparison, int]], finished: frozenset = frozenset()
 ) -> str:
@@ -193,14 +200,7 @@ def _claim_table(
         mine = {r.env: r for r in rows if r.arm == arm}
         if not mine:
             continue
-        cells = [
-            f"{mine[e].verdict.word}" + ("" if mine[e].steady else " (unsteady)")
-            if e in mine
-            else "no sac cells yet"
-            if (e, arm) in finished
-            else "no cells"
-            for e in PAPER_TASKS
-        ]
+        cells = [_verdict_cell(mine.get(e), (e, arm) in finished) for e in PAPER_TASKS]
         claimed = cmp.claim([mine[e] for e in PAPER_TASKS if e in mine], len(PAPER_TASKS))
         agg, tasks = overall.get(arm, (None, 0))
         overall_word = f"{agg.verdict.word} ({agg.verdict.shown(3)}) over {tasks}" if agg else "-"
