@@ -42,8 +42,9 @@ two rounds; `benchmarks/results/cell_layout_humanoid.txt`), so one cell at two t
 second, about 2 h: one cell a session, finished from 0 on a fresh machine, 5 seeds kept, at the cost of 9% of the
 machine's throughput. Run each with `--threads=2 --max_concurrent=1`; its `cell.json` records
 the threads. Measured: Humanoid-v5 `sspg`, alone at two threads from 0 on a fresh AVX2 EPYC, took 6819 s
-(about 14.7 steps a second, 1.9 h with its evaluations), inside a session with an hour to spare. So each
-Humanoid cell is one session's run, started first thing.
+(about 14.7 steps a second, 1.9 h with its evaluations), inside a session with an hour to spare; its `sac`,
+the same way from 0 on the same machine, 6543 s (about 15.3 steps a second). So each Humanoid cell is one
+session's run, started first thing.
 """
 
 from ml_collections import config_dict
