@@ -43,8 +43,10 @@ second, about 2 h: one cell a session, finished from 0 on a fresh machine, 5 see
 machine's throughput. Run each with `--threads=2 --max_concurrent=1`; its `cell.json` records
 the threads. Measured: Humanoid-v5 `sspg`, alone at two threads from 0 on a fresh AVX2 EPYC, took 6819 s
 (about 14.7 steps a second, 1.9 h with its evaluations), inside a session with an hour to spare; its `sac`,
-the same way from 0 on the same machine, 6543 s (about 15.3 steps a second). So each Humanoid cell is one
-session's run, started first thing.
+the same way from 0 on the same machine, 6543 s (about 15.3 steps a second); its `sspg-fixed` ran across two
+sessions on that machine, 40k steps in the first (niced beside a CI run for part of it) and the last 60k alone
+from its 40k checkpoint in 4100 s (about 14.6 steps a second). So each Humanoid cell is one session's run,
+started first thing, or two sessions' joined by resuming.
 """
 
 from ml_collections import config_dict
