@@ -68,8 +68,12 @@ def get_config():
         "gym:Swimmer-v5",
         "gym:Humanoid-v5",
     )
-    sweep.agents = ("sspg", "sspg-fixed", "sac")
-    sweep.arms = {"sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA}}
+    # `sac-fixed` joined last: the paper's pair at one temperature rule (`sspg-fixed - sac-fixed`).
+    sweep.agents = ("sspg", "sspg-fixed", "sac", "sac-fixed")
+    sweep.arms = {
+        "sspg-fixed": {"config": "sspg", "overrides": FIXED_ALPHA},
+        "sac-fixed": {"config": "sac", "overrides": FIXED_ALPHA},
+    }
     sweep.seeds = (0, 1, 2, 3, 4)
     sweep.seeds_per_cell = 5
     sweep.overrides = {
