@@ -73,7 +73,7 @@ def make_agent(
         action_shape=action_shape,
         seeds=seeds,
         start_steps=start_steps,
-        min_replay=config.min_replay,
+        min_replay=start_steps if config.min_replay is None else config.min_replay,  # None: after the random phase.
         batch_size=config.batch_size,
         updates_per_step=config.updates_per_step,
     )

@@ -131,7 +131,12 @@ class OffPolicyConfig(AgentConfig):
       num_critics: J, the Q-functions of the critic ensemble (`make_critic`); 2, the twin critics
         of TD3, SAC and SSPG, whose targets and actors take their minimum.
       replay_size: replay capacity in observation slots.
-      min_replay: learning starts once replay holds max(batch_size, min_replay) transitions.
+      min_replay: learning starts once replay holds max(batch_size, min_replay) transitions. None (the
+        default): the run's `start_steps`, so no update comes before the uniform-random phase ends, as in
+        SB3 (`learning_starts`), CleanRL, jaxrl and pytorch_sac. The paper's Algorithm 1 updates from the
+        first batch on (257, the `:paper` and `:official` presets); with it our SAC's 100k means were about
+        half the no-warm-up arm's (Hopper-v5 556 against 1202, Walker2d-v5 357 against 627, 5 seeds each;
+        `docs/results/sac_parity.md`, `sac-no-warmup-updates`), which the field's-protocol study re-runs.
       updates_per_step: learner steps per environment step (fractions accumulate).
       init: the networks' initialisation: "xavier" (Xavier-uniform weights and zero biases, the
         authors' code) or "torch" (`nn.Linear`'s default, U(+-1/sqrt(fan_in)) weights and biases,
@@ -147,7 +152,7 @@ class OffPolicyConfig(AgentConfig):
     n_step: int = 1
     num_critics: int = 2
     replay_size: int = 1_000_000
-    min_replay: int = 256
+    min_replay: int | None = None
     updates_per_step: float = 1.0
     init: str = "xavier"
 
@@ -170,7 +175,7 @@ class OffPolicyConfig(AgentConfig):
             )
         check(self.n_step >= 1, "n_step", ">= 1", self.n_step)
         check(self.num_critics >= 1, "num_critics", ">= 1", self.num_critics)
-        check(self.min_replay >= 0, "min_replay", ">= 0", self.min_replay)
+        check(self.min_replay is None or self.min_replay >= 0, "min_replay", "None or >= 0", self.min_replay)
         ups = self.updates_per_step
         check(
             finite(ups) and ups > 0,

@@ -54,6 +54,7 @@ PAPER = {
     "agent.num_action_samples": 1,  # N: not given in the paper's text
     "agent.alpha": 0.2,  # fixed, as the authors' code runs it (0.1 for Humanoid)
     "agent.tune_alpha": False,
+    "agent.min_replay": 257,  # Algorithm 1: updates once len(M) > batch_size, through the random phase too.
 }
 PRESETS = {"official": OFFICIAL, "paper": PAPER}
 

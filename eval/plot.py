@@ -100,9 +100,27 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
                 "steps": steps,
                 "returns": returns,
                 "precision": config.get("precision", "float32"),
+                "random": _random_phase(run, config, warn),
             }
         )
     return dict(groups)
+
+
+def _random_phase(run: str, config: dict, warn) -> np.ndarray:
+    """The returns of a run's training episodes that end by its `start_steps`, when it acts uniformly at random:
+    the random policy's return a margin is measured from (none without a train.csv or a random phase)."""
+    path = os.path.join(run, "metrics", "train.csv")
+    start = config.get("start_steps") or 0
+    if not start or not os.path.exists(path):
+        return np.array([])
+    rows = read_rows(path, warn)[1]
+    return np.array(
+        [
+            float(r["episode_return"])
+            for r in rows
+            if r.get("episode_return") not in (None, "") and int(float(r["step"])) <= start
+        ]
+    )
 
 
 def aggregate(seeds: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

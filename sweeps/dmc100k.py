@@ -39,6 +39,27 @@ FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' tem
 CONTROLS = ("sac-float32", "sac-float32-eager")  # The precision controls, on cartpole-swingup.
 
 
+# The study's reading (eval/results/reading.py); its page says when it was declared relative to its cells.
+READING = {
+    "metric": "each seed's deterministic evaluation return at the budget (10 episodes of tanh(mu))",
+    "budget": 100_000,
+    "margin": 0.1,
+    "normalisers": (
+        "a task's margin is 0.10 of the baseline's progress over the uniform-random policy at the budget (its"
+        " mean less the mean return of every random-phase episode of every cell on the task); no published "
+        "figure"
+    ),
+    "aggregate": (
+        "the mean over tasks of each difference divided by the baseline's progress there, equal weights, with"
+        " a delta-method Welch t interval; margin 0.10"
+    ),
+    "claim": (
+        "per task: ahead (low > 0), comparable (low > -m), behind (high < -m), undecided otherwise, on a 95% "
+        "Welch t interval; no claim over tasks"
+    ),
+}
+
+
 def get_config():
     sweep = config_dict.ConfigDict()  # Tuples, so `--sweep.seeds="(0, 1, 2)"` overrides them.
     sweep.base = "configs/walker.py"
@@ -69,5 +90,8 @@ def get_config():
         "eval_episodes": 10,
         "checkpoint_every": 10_000,
         "precision": "float32",  # For the cells still to run; a cell keeps the precision it began in.
+        # The protocol these cells ran: updates from the first batch on, through the random phase (Algorithm 1),
+        # pinned when the default moved to none before `start_steps` ends, so this study stays one study.
+        "agent": {"min_replay": 256},
     }
     return sweep

@@ -27,6 +27,27 @@ a time.
 
 from sweeps import gym100k
 
+# The study's reading (eval/results/reading.py); its page says when it was declared relative to its cells.
+READING = {
+    "metric": "each seed's deterministic evaluation return at the budget (10 episodes of tanh(mu))",
+    "budget": 300_000,
+    "margin": 0.1,
+    "normalisers": (
+        "a task's margin is 0.10 of the baseline's progress over the uniform-random policy at the budget (its"
+        " mean less the mean return of every random-phase episode of every cell on the task); no published "
+        "figure"
+    ),
+    "aggregate": (
+        "the mean over tasks of each difference divided by the baseline's progress there, equal weights, with"
+        " a delta-method Welch t interval; margin 0.10"
+    ),
+    "claim": (
+        "per task: ahead (low > 0), comparable (low > -m), behind (high < -m), undecided otherwise, on a 95% "
+        "Welch t interval; over the paper's six: holds where every task is ahead or comparable, fails where "
+        "Holm's step-down over the six one-sided tests of 'behind' rejects one at 2.5%, not shown otherwise"
+    ),
+}
+
 
 def get_config():
     sweep = gym100k.get_config()  # Its tasks, arms, seeds, evaluation and precision: one protocol, two budgets.

@@ -14,11 +14,18 @@ from dm_env import specs
 from agents.core import Learner
 
 
-def fake_run(root: pathlib.Path, env: str, agent: str, seed: int, returns, every: int = 1000, variant: str = ""):
-    """A run's workdir as `eval/` reads it: `config.json` and `metrics/eval.csv` with `returns` every `every` steps."""
+def fake_run(
+    root: pathlib.Path, env: str, agent: str, seed: int, returns, every: int = 1000, variant: str = "", random=None
+):
+    """A run's workdir as `eval/` reads it: `config.json` and `metrics/eval.csv` with `returns` every `every` steps;
+    with `random`, a train.csv whose episodes of those returns end within its random phase (`start_steps` 100)."""
     run = root / f"{agent}{variant}-{env.replace(':', '_')}-seed{seed}"
     (run / "metrics").mkdir(parents=True)
     config = {"env": env, "seed": seed, "agent": {"name": agent}, "variant": variant}
+    if random is not None:
+        config["start_steps"] = 100
+        rows = "".join(f"{10 * (i + 1)},{i + 1},{r}\n" for i, r in enumerate(random))
+        (run / "metrics" / "train.csv").write_text("step,episode,episode_return\n" + rows)
     (run / "config.json").write_text(json.dumps(config))
     with open(run / "metrics" / "eval.csv", "w", newline="") as f:
         writer = csv.writer(f)

@@ -8,38 +8,30 @@ from eval.results.studies import dmc100k, gym
 from tests.fakes import fake_run
 
 
-def _groups(tmp_path, cells: dict[tuple[str, str], list[float]], step=1000):
+def _groups(tmp_path, cells: dict[tuple[str, str], list[float]], step=1000, random: dict | None = None):
+    """Runs of `cells`, one a seed; each with a random-phase episode of `random[env]` (0 unless given)."""
     for (env, arm), values in cells.items():
         for seed, value in enumerate(values):
-            fake_run(tmp_path, env, arm, seed, [value], every=step)
+            fake_run(tmp_path, env, arm, seed, [value], every=step, random=[(random or {}).get(env, 0.0)])
     return load_groups(find_runs([str(tmp_path)]))
 
 
-def test_a_task_without_a_reference_is_scored_from_the_random_policy_to_its_best_arm(tmp_path):
+def test_no_published_figure_enters_a_margin_or_the_aggregate_only_the_random_policys_return(tmp_path):
     groups = _groups(
         tmp_path,
         {
             ("gym:Hopper-v5", "sac"): [500, 510, 520],
+            ("gym:Hopper-v5", "sspg"): [500, 510, 520],
             ("gym:Reacher-v5", "sac"): [-6.0, -5.0, -4.0],
             ("gym:Reacher-v5", "sspg"): [-4.0, -3.0, -2.0],
-            ("gym:Swimmer-v5", "sac"): [0.1, -0.2, 0.3],
         },
+        random={"gym:Hopper-v5": 10.0, "gym:Reacher-v5": -45.0},
     )
-    envs = ["gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5"]
-    random = {"gym:Reacher-v5": -43.0, "gym:Swimmer-v5": 0.5}
-    norms, how = gym.normalisers(groups, 1000, {"gym:Hopper-v5": 2160.0}, envs, random)
-    assert norms == {"gym:Hopper-v5": 2160.0, "gym:Reacher-v5": pytest.approx(40.0)}  # sspg's -3 less -43.
-    assert "Reacher-v5 40 (no reference figure: the best arm's mean, -3, less the uniform-random policy's, -43" in how
-    assert "Swimmer-v5 none (no reference figure, and no arm is above the uniform-random policy)" in how
-    assert cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs) is None  # Swimmer has none.
-    both = cmp.aggregate_comparison(groups, 1000, "sspg", "sac", norms, envs[1:2] + envs[:1])
-    assert both is None  # Hopper has no sspg: the aggregate needs both arms on every task.
-    # The margin over tasks is the mean of each task's own (a tenth of |sac's mean|) over its normaliser: Reacher's
-    # negative returns keep their margin's size, 0.5 of 40, rather than turning the mean level negative.
-    level = cmp.aggregate_comparison(groups, 1000, "sac", "sac", norms, envs[:2])
-    assert level.verdict.margin == pytest.approx(0.1 * (510 / 2160 + 5 / 40) / 2)
-    _, none = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {})
-    assert none == "Reacher-v5 none (no reference figure, and no uniform-random episodes in its logs)"
+    reacher = cmp.comparison(groups, "gym:Reacher-v5", "sspg", "sac", 1000)
+    assert reacher.verdict.margin == pytest.approx(0.1 * (-5.0 + 45.0))  # A tenth of sac's progress: 4, not 0.5.
+    over = gym._aggregate(groups, 1000, ("sspg", "sac"))
+    assert over.env == "all 2 tasks (Hopper-v5, Reacher-v5)"
+    assert over.verdict.difference == pytest.approx((0 / 500 + 2.0 / 40.0) / 2)
 
 
 def test_the_random_policys_return_is_read_from_the_episodes_before_start_steps(tmp_path):
@@ -56,50 +48,39 @@ def test_the_random_policys_return_is_read_from_the_episodes_before_start_steps(
     assert random_returns(find_runs([str(tmp_path)])) == {"gym:Reacher-v5": pytest.approx(-43.0)}
 
 
-def test_the_claim_table_holds_only_where_all_six_paper_tasks_are_ahead_or_comparable(tmp_path):
-    near = [500, 505, 510, 515, 520]
+def _claim(groups, step=1000):
+    rows = {p: [r for e in gym.PAPER_TASKS if (r := cmp.comparison(groups, e, *p, step))] for p in gym.PAIRS.values()}
+    overall = {p: r for p in gym.PAIRS.values() if (r := gym._aggregate(groups, step, p))}
+    finished = frozenset(key for key, seeds in groups.items() if seeds)
+    table = gym.claim_table(groups, step, rows, overall, finished)
+    return {line.split(" | ")[0]: line for line in table.splitlines() if line.startswith("| sspg")}, table
+
+
+def test_the_claim_table_reads_each_pair_at_one_temperature_rule_and_says_what_the_design_can_show(tmp_path):
+    near = [500, 501, 502, 503, 504]
     cells = {}
     for env in gym.PAPER_TASKS:
-        cells[(env, "sac")] = near
-        cells[(env, "sspg")] = near  # Level on every task: comparable by the margin.
-        cells[(env, "sspg-fixed")] = [v - 200 for v in near] if env == "gym:Ant-v5" else near
-    groups = _groups(tmp_path, cells)
-    rows = [r for a in gym.ARMS for e in gym.PAPER_TASKS if (r := cmp.comparison(groups, e, a, "sac", 1000))]
-    table = gym._claim_table(rows, {})
-    lines = {line.split(" | ")[0]: line for line in table.splitlines() if line.startswith("| sspg")}
-    assert "| **holds** |" in lines["| sspg"]
-    assert "| **fails** |" in lines["| sspg-fixed"] and "behind" in lines["| sspg-fixed"]
-    five = _claim_from(groups, gym.PAPER_TASKS[:5])
-    assert "| **not decided yet** |" in five  # One of the six has no cells.
-    assert five.count("| no cells |") == 1
-    humanoid = gym.PAPER_TASKS[5]
-    sspg_but_humanoid = [r for r in rows if r.arm == "sspg" and r.env != humanoid]
-    waiting = gym._claim_table(sspg_but_humanoid, {}, frozenset({(humanoid, "sspg")}))
-    assert "| no sac cells yet | **not decided yet** |" in waiting  # The arm ran it; sac has not yet.
+        cells[(env, "sac")] = cells[(env, "sspg")] = near  # Level everywhere, tight: comparable, so it holds.
+        cells[(env, "sac-fixed")] = near
+        cells[(env, "sspg-fixed")] = [v - 200 for v in near] if env == "gym:Ant-v5" else near  # Far behind on Ant.
+    lines, table = _claim(_groups(tmp_path, cells))
+    assert "| **holds** |" in lines["| sspg - sac (our defaults' pair)"]
+    paper = lines["| sspg-fixed - sac-fixed (the paper's pair)"]
+    assert "| **fails** |" in paper and "| behind |" in paper
+    assert "Holm rejects 'no worse than the margin' on Ant-v5" in table
+    assert "What this design can show" in table and "% holds" in table
+    assert "sspg-fixed - sac " not in table  # The pair across temperature rules enters no claim.
 
 
-def test_an_arm_missing_a_task_sac_has_is_aggregated_over_the_rest_and_names_them(tmp_path):
+def test_a_pair_missing_a_task_is_not_shown_and_waits_on_the_baseline_where_only_it_is_missing(tmp_path):
     near = [500, 505, 510, 515, 520]
-    paper = ["gym:Ant-v5", "gym:Hopper-v5", "gym:Walker2d-v5"]
-    cells = {(e, "sac"): near for e in paper} | {(e, "sspg"): near for e in paper}
-    cells |= {("gym:Ant-v5", "sspg-fixed"): near, ("gym:Hopper-v5", "sspg-fixed"): near}  # Walker2d still running.
-    cells |= {("gym:Ant-v5", "sac-alone"): near}
-    groups = _groups(tmp_path, cells)
-    norms = dict.fromkeys(paper, 1000.0)
-    everywhere, three = gym._aggregate(groups, 1000, "sspg", norms, paper)
-    assert (everywhere.env, three) == ("all 3 tasks", 3)
-    fewer, two = gym._aggregate(groups, 1000, "sspg-fixed", norms, paper)
-    assert (fewer.env, two) == ("all 2 tasks (Ant-v5, Hopper-v5)", 2)
-    assert fewer.verdict.word == "comparable"
-    assert gym._aggregate(groups, 1000, "sac-alone", norms, paper) is None  # One task is not an aggregate.
-    rows = [r for e in paper if (r := cmp.comparison(groups, e, "sspg-fixed", "sac", 1000))]
-    table = gym._claim_table(rows, {"sspg-fixed": (fewer, two)})
-    assert "comparable (+0.000 [" in table and "]) over 2 |" in table
-
-
-def _claim_from(groups, envs):
-    rows = [r for e in envs if (r := cmp.comparison(groups, e, "sspg", "sac", 1000))]
-    return gym._claim_table(rows, {})
+    cells = {(e, a): near for e in gym.PAPER_TASKS[:5] for a in ("sac", "sspg")}
+    cells[(gym.PAPER_TASKS[5], "sspg")] = near  # Humanoid: the arm ran it, sac has not yet.
+    lines, _ = _claim(_groups(tmp_path, cells))
+    row = lines["| sspg - sac (our defaults' pair)"]
+    assert "| no sac cells yet | **not shown** |" in row
+    assert "all 5 tasks (Ant-v5, Hopper-v5, Reacher-v5, Swimmer-v5, Walker2d-v5)" in row or "over" not in row
+    assert lines["| sspg-fixed - sac-fixed (the paper's pair)"].count("no cells") == 6
 
 
 @pytest.mark.parametrize(
@@ -217,15 +198,13 @@ def test_the_dmc_headline_says_which_rows_cross_precisions_and_what_the_clean_co
     assert "crosses precisions" not in dmc100k._headline(overall[:1], [same], [eager])
 
 
-def test_a_task_sac_has_not_run_has_no_normaliser_yet_and_the_tables_aggregate_leaves_an_unscored_task_out(tmp_path):
+def test_the_tables_aggregate_leaves_an_unscored_task_out(tmp_path):
     from eval.results.reference import Reference
     from eval.results.tables import tables
 
     level = [500, 510, 520, 530, 540]
     cells = {(e, a): level for e in ("gym:Hopper-v5", "gym:Walker2d-v5") for a in ("sac", "sspg")}
     groups = _groups(tmp_path, {**cells, ("gym:Reacher-v5", "sspg"): [-5.0, -4.0, -6.0, -5.0, -4.5]})
-    norms, how = gym.normalisers(groups, 1000, {}, ["gym:Reacher-v5"], {"gym:Reacher-v5": -43.0})
-    assert norms == {} and how == "Reacher-v5 none yet (no reference figure, and sac has no cells)"
     text = tables(groups, [1000], Reference({"gym:Hopper-v5": 2160.0, "gym:Walker2d-v5": 2470.0}, ()))
     assert "Aggregate over 2 tasks" in text and "| sac | 2 x 5 |" in text
     assert "Left out of the aggregate: the reference has no normalising score for gym:Reacher-v5." in text

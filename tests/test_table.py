@@ -54,7 +54,7 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     row = _row(text, "### dmc:a-run at 2000 steps", "sspg")
     assert row.startswith("| sspg | 5 | 920.0 [")
     assert "+800.0 [" in row and row.endswith(": ahead (margin 12.0) |")  # 10% of sac's 120.
-    # -50 [-230, +130] against a margin of 65 (10% of sac's 650): the interval allows both.
+    # -50 [-281, +181] against a margin of 65 (10% of sac's 650, no random phase logged): the interval allows both.
     assert _row(text, "### dmc:b-run at 2000 steps", "sspg").endswith(": undecided (margin 65.0) |")
     assert "| State SAC, published (a paper) | - | 500.0 ± 5 (std) | - | - |" in text
     # The aggregate divides by the reference's 1000: sspg (0.92 + 0.60) / 2, and the CSV's SAC (0.3 + 0.7) / 2.
@@ -64,9 +64,11 @@ def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, ca
     assert "| SAC, published (a CSV) | 2 x - | 0.500 | - |" in aggregate
     assert "State SAC" not in aggregate  # It covers one task of two.
     # One verdict a row, each checked at the evaluation before (at 1000 steps the same verdict: steady).
-    assert "| a-run | sspg - sac | 5, 5 | +800 [+782, +818] | 12 | **ahead** | steady | - |" in text
+    # Welch's t: se 10 on 8 degrees of freedom, 800 +- 2.306 x 10.
+    assert "| a-run | sspg - sac | 5, 5 | +800 [+777, +823] | 12 | **ahead** | steady | - |" in text
     undecided = next(line for line in text.splitlines() if line.startswith("| b-run | sspg - sac |"))
-    assert "| 65 | **undecided** | steady | about " in undecided
+    # The true -50 sits 15 inside the margin of 65 at sd 158: an interval off -65 needs hundreds of seeds.
+    assert "| 65 | **undecided** | steady | hundreds or more (post hoc over 200; " in undecided
     # Where our baseline stands against each published figure: sac's a-run seeds are 100-140, b-run 450-850.
     assert "| a-run | 2k | 120 (5 seeds) | 500 | State SAC, published: a paper (a mean) | ours below it |" in text
     assert "| b-run | 2k | 650 (5 seeds) | 700 | SAC, published: a CSV (a mean) | within our mean's interval |" in text
@@ -93,7 +95,10 @@ def test_a_verdict_the_evaluations_before_the_budget_do_not_share_is_named_with_
         fake_run(runs, "dmc:b-run", "sspg", seed, [500 + seed] * 4)
     text = table.reading(load_groups(find_runs([str(runs)])), 4000, "sac")
     a_run = next(line for line in text.splitlines() if line.startswith("| a-run"))
-    assert "**ahead** | 2k behind, -4 [" in a_run and "; 3k comparable, +0.0 [" in a_run, a_run  # Decimals by margin.
+    # 2k: -4 [-6, -2], worse but inside the margin of 10: comparable, as the rule reads it.
+    assert "**ahead** | 2k comparable, -4 [" in a_run and "; 3k comparable, +0.0 [" in a_run, (
+        a_run
+    )  # Decimals by margin.
     assert next(line for line in text.splitlines() if line.startswith("| b-run")).endswith("**ahead** | steady | - |")
 
 
@@ -179,7 +184,7 @@ def test_table_reads_several_sweep_folders(tmp_path):
 def test_mean_difference_interval_and_verdict():
     a, b = np.array([10.0, 11, 12, 13, 14]), np.array([0.0, 1, 2, 3, 4])
     d, low, high = stats.mean_difference(a, b)
-    assert d == 10 and 8 < low < 10 < high < 12
+    assert d == 10 and (low, high) == pytest.approx((10 - 2.306, 10 + 2.306), abs=1e-3)  # Welch: se 1, 8 df.
     assert verdict(low, high, 1.0) == "ahead" and verdict(-high, -low, 1.0) == "behind"
     d, low, high = stats.mean_difference(a, a[::-1])
     assert d == 0 and verdict(low, high, 100.0) == "comparable" and verdict(low, high, 1e-3) == "undecided"

@@ -3,7 +3,10 @@
 A `Comparison` is one row of a verdict table: `arm - baseline` on one task (or over all tasks,
 normalised) at one step, its `Verdict`, the verdicts at the `LOOKBACK` evaluations before the budget
 (a verdict that differs there is one evaluation's: the page says so with those numbers), and for an
-undecided one how many seeds a study of this spread would need to decide it.
+undecided one how many seeds a study of this spread would need to decide it (post hoc, with its range).
+
+A task's margin is measured from the uniform-random policy's return there (`floor`: the mean of every
+random-phase training episode of every run on the task, `eval.plot.load_groups`' "random").
 """
 
 from __future__ import annotations
@@ -12,8 +15,9 @@ import dataclasses
 
 import numpy as np
 
-from eval.results.stats import MIN_SEEDS, aggregate_difference, at, mean_difference
-from eval.results.verdicts import MARGIN, WORDS, Verdict, margin_of, seeds_to_decide
+from eval.results import verdicts
+from eval.results.stats import MIN_SEEDS, aggregate, at, t_quantile, welch
+from eval.results.verdicts import MARGIN, WORDS, Verdict, magnitude, margin_of, seeds_to_decide
 
 LOOKBACK = 2  # Evaluations before the budget each verdict is checked against.
 
@@ -29,7 +33,7 @@ class Comparison:
     verdict: Verdict
     seeds: tuple[int, int]  # The arm's and the baseline's.
     before: tuple[tuple[int, Verdict], ...] = ()  # The `LOOKBACK` evaluations before `step` both reached.
-    to_decide: int | None = None  # Seeds an arm to decide an undecided verdict; None past the largest count.
+    to_decide: tuple | None = None  # Post hoc: (seeds, 10th, 90th percentile over resampled inputs); None: past 200.
     precisions: tuple[str, str] = ("float32", "float32")
     estimated: bool = True  # Whether `to_decide` was estimated (not for the aggregate over tasks).
     note: str = ""  # Said after the verdict, e.g. that neither arm learns on the task.
@@ -43,11 +47,24 @@ class Comparison:
         return self.env.split(":")[-1]
 
 
-def compare(a: np.ndarray, b: np.ndarray) -> Verdict | None:
-    """`mean(a) - mean(b)` with its interval and the declared margin; None below `MIN_SEEDS` on either side."""
+def floor(groups, env: str) -> float | None:
+    """The uniform-random policy's mean return on `env`: every random-phase episode of every run there pooled;
+    None where no run has one (its margin is then measured from zero)."""
+    episodes = [s["random"] for (e, _), seeds in groups.items() if e == env for s in seeds if len(s.get("random", ()))]
+    return float(np.concatenate(episodes).mean()) if episodes else None
+
+
+def _interval(d: float, se: float, df: float, margin: float) -> Verdict:
+    half = t_quantile(df) * se if se > 0 else 0.0
+    return Verdict(d, d - half, d + half, margin, se, df)
+
+
+def compare(a: np.ndarray, b: np.ndarray, floor: float | None = None) -> Verdict | None:
+    """`mean(a) - mean(b)` with its Welch interval and the margin (`MARGIN` of `b`'s progress over `floor`, the
+    random policy's return); None below `MIN_SEEDS` on either side."""
     if min(len(a), len(b)) < MIN_SEEDS:
         return None
-    return Verdict(*mean_difference(a, b), margin_of(b.mean()))
+    return _interval(*welch(a, b), margin_of(b.mean(), floor or 0.0))
 
 
 def precision_of(groups, env: str, agent: str) -> str:
@@ -65,13 +82,21 @@ def steps_before(groups, env: str, agents: tuple[str, ...], step: int, lookback:
 
 
 def row(
-    env: str, arm: str, baseline: str, step: int, a: np.ndarray, b: np.ndarray, before=(), precisions=None
+    env: str,
+    arm: str,
+    baseline: str,
+    step: int,
+    a: np.ndarray,
+    b: np.ndarray,
+    before=(),
+    precisions=None,
+    floor: float | None = None,
 ) -> Comparison | None:
     """The comparison of returns `a` against `b` (one per seed); how many seeds would decide it, where undecided."""
-    found = compare(a, b)
+    found = compare(a, b, floor)
     if found is None:
         return None
-    to_decide = seeds_to_decide(a, b) if found.word == "undecided" else None
+    to_decide = seeds_to_decide(a, b, floor or 0.0) if found.word == "undecided" else None
     return Comparison(
         env, arm, baseline, step, found, (len(a), len(b)), tuple(before), to_decide, precisions or ("float32",) * 2
     )
@@ -80,35 +105,34 @@ def row(
 def comparison(groups, env: str, arm: str, baseline: str, step: int) -> Comparison | None:
     """`arm - baseline` on `env` at `step` with its steadiness; None where either lacks `MIN_SEEDS` seeds there."""
     before = []
+    low = floor(groups, env)
     for earlier in steps_before(groups, env, (arm, baseline), step):
-        v = compare(at(groups[env, arm], earlier), at(groups[env, baseline], earlier))
+        v = compare(at(groups[env, arm], earlier), at(groups[env, baseline], earlier), low)
         if v is not None:
             before.append((earlier, v))
     a, b = at(groups.get((env, arm), []), step), at(groups.get((env, baseline), []), step)
     precisions = (precision_of(groups, env, arm), precision_of(groups, env, baseline))
-    return row(env, arm, baseline, step, a, b, before, precisions)
+    return row(env, arm, baseline, step, a, b, before, precisions, low)
 
 
-def aggregate_comparison(
-    groups, step: int, arm: str, baseline: str, normalise: dict[str, float], envs: list[str]
-) -> Comparison | None:
-    """`arm - baseline` over `envs`: the mean over tasks of each task's difference divided by `normalise[env]`,
-    seeds resampled within each task; its margin the mean over tasks of each task's own margin (`MARGIN` of the
-    size of the baseline's mean there) divided by the same normaliser, which is `MARGIN` of the baseline's mean
-    normalised score where its returns are positive, and stays each task's own where they are not (Reacher's).
-    None where a task lacks either arm at `step`. Its steadiness is read at the evaluations before `step` all
+def aggregate_comparison(groups, step: int, arm: str, baseline: str, envs: list[str]) -> Comparison | None:
+    """`arm - baseline` over `envs`: the mean over tasks of each task's difference as a share of the baseline's
+    progress over the random policy there (`stats.aggregate`: equal weights on one scale, the baseline's spread
+    carried), its margin `MARGIN`. None where a task lacks either arm at `step`, a random policy's return, or a
+    baseline above it (`aggregable` says which). Its steadiness is read at the evaluations before `step` all
     tasks reached."""
-    if any(e not in normalise for e in envs):
-        return None  # A task without a normaliser cannot be averaged in.
+    if not envs or aggregable(groups, step, baseline, envs) != list(envs):
+        return None
+    floors = [floor(groups, e) for e in envs]
 
     def at_step(s: int) -> tuple[Verdict, tuple[int, int]] | None:
         pairs = [(at(groups.get((e, arm), []), s), at(groups.get((e, baseline), []), s)) for e in envs]
-        if not envs or any(min(len(x), len(y)) < MIN_SEEDS for x, y in pairs):
+        if any(min(len(x), len(y)) < MIN_SEEDS for x, y in pairs):
             return None
-        norms = [normalise[e] for e in envs]
-        level = float(np.mean([abs(y.mean()) / n for (_, y), n in zip(pairs, norms)]))  # Mean task margin / MARGIN.
+        if any(not y.mean() > f for (_, y), f in zip(pairs, floors)):
+            return None
         seeds = (min(len(x) for x, _ in pairs), min(len(y) for _, y in pairs))
-        return Verdict(*aggregate_difference(pairs, norms), MARGIN * level or 1e-12), seeds
+        return _interval(*aggregate(pairs, floors), MARGIN), seeds
 
     found = at_step(step)
     if found is None:
@@ -118,16 +142,27 @@ def aggregate_comparison(
     return Comparison(f"all {len(envs)} tasks", arm, baseline, step, found[0], found[1], tuple(before), estimated=False)
 
 
+def aggregable(groups, step: int, baseline: str, envs: list[str]) -> list[str]:
+    """The tasks of `envs` an aggregate can hold at `step`: a random policy's return, and the baseline above it."""
+    kept = []
+    for env in envs:
+        low, b = floor(groups, env), at(groups.get((env, baseline), []), step)
+        if low is not None and len(b) and b.mean() > low:
+            kept.append(env)
+    return kept
+
+
 def claim(rows: list[Comparison], tasks: int) -> str:
-    """The paper's "comparably or outperforms" over `tasks` tasks from an arm's rows: `holds` where every task is
-    ahead or comparable, `fails` where one is behind, `undecided` where one is undecided and none behind, and
-    `not decided yet` while tasks lack a verdict."""
-    words = [r.verdict.word for r in rows]
-    if "behind" in words:
-        return "fails"
-    if len(rows) < tasks:
-        return "not decided yet"
-    return "undecided" if "undecided" in words else "holds"
+    """The claim "comparable or better on every one of `tasks` tasks" from an arm's rows: `holds`, `fails` (Holm
+    over the rows' tests of "behind") or `not shown` (`verdicts.claim`)."""
+    return verdicts.claim([r.verdict for r in rows], tasks)
+
+
+def family(rows: list[Comparison]) -> str:
+    """The claim's family in words: how many tests it combines, how each side is controlled, which Holm rejects."""
+    rejected = [r.task for r, out in zip(rows, verdicts.holm_behind([r.verdict for r in rows])) if out]
+    said = f"{len(rows)} one-sided tests; holds: every one non-inferior at 2.5% (intersection-union); fails: Holm"
+    return said + (f" rejects 'no worse than the margin' on {', '.join(rejected)}" if rejected else " rejects none")
 
 
 def digits_for(rows: list[Comparison]) -> int:
@@ -145,7 +180,7 @@ def table(rows: list[Comparison], digits: int | None = None) -> str:
     fixed = digits
     lines = [
         "| task | comparison | seeds | difference [95% CI] | margin | verdict | the evaluations before | "
-        "seeds to decide |",
+        "seeds to decide (post hoc) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -156,13 +191,23 @@ def table(rows: list[Comparison], digits: int | None = None) -> str:
             before = "-"
         decide = "-"
         if r.verdict.word == "undecided":
-            decide = f"about {r.to_decide}" if r.to_decide else "more than 200" if r.estimated else "not estimated"
-        word = f"**{r.verdict.word}**" + (f" ({r.note})" if r.note else "")
+            decide = _to_decide(r.to_decide) if r.estimated else "not estimated"
+        word = f"**{r.verdict.word}**" + (" (worse, within the margin)" if r.verdict.within else "")
+        word += f" ({r.note})" if r.note else ""
         lines.append(
             f"| {r.task} | {r.arm} - {r.baseline}{across} | {r.seeds[0]}, {r.seeds[1]} | {r.verdict.shown(digits)} | "
             f"{r.verdict.margin:.{digits}f} | {word} | {before} | {decide} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _to_decide(found: tuple | None) -> str:
+    """`tens (post hoc 12; 8 to 60 over resampled inputs)`: the order of magnitude first, then its numbers."""
+    if found is None:
+        return "not estimated"
+    point, low, high = found
+    shown = lambda n: str(n) if n is not None else "over 200"
+    return f"{magnitude(point)} (post hoc {shown(point)}; {shown(low)} to {shown(high)} over resampled inputs)"
 
 
 def counts(rows: list[Comparison]) -> str:

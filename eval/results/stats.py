@@ -1,8 +1,9 @@
-"""The statistics every results page uses: point estimates over seeds and their 95% bootstrap intervals.
+"""The statistics every results page uses: point estimates over seeds and their 95% intervals.
 
 - `estimates`: mean and IQM of `[seeds, tasks]` scores with rliable's stratified-bootstrap intervals;
-- `mean_difference`: `mean(a) - mean(b)`, seeds resampled within each arm (percentile bootstrap);
-- `aggregate_difference`: the same over tasks, each task's difference divided by its normaliser;
+- `mean_difference`: `mean(a) - mean(b)` with a Welch t interval (closed form);
+- `aggregate_difference`: the mean over tasks of each difference as a share of the baseline's progress over the
+  uniform-random policy, with a delta-method t interval;
 - `mean_band`: the percentile-bootstrap interval of the mean at each evaluation step (the curves' bands).
 
 Every draw starts from a fixed seed, so a page regenerates byte for byte.
@@ -45,32 +46,75 @@ def estimates(scores: dict[str, np.ndarray], reps: int = REPS, seed: int = 0):
     return points, intervals
 
 
-def mean_difference(a: np.ndarray, b: np.ndarray, reps: int = REPS, seed: int = 0) -> tuple[float, float, float]:
-    """`mean(a) - mean(b)` and its 95% percentile-bootstrap interval (seeds resampled within each agent)."""
-    rng = np.random.default_rng(seed)
-    draws = rng.choice(a, (reps, len(a))).mean(1) - rng.choice(b, (reps, len(b))).mean(1)
-    low, high = np.percentile(draws, [2.5, 97.5])
-    return float(a.mean() - b.mean()), float(low), float(high)
+def t_quantile(df: float) -> float:
+    """The t distribution's 97.5% quantile at `df` degrees of freedom (the normal's at infinity)."""
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, df))
 
 
-def aggregate_difference(
-    pairs: list[tuple[np.ndarray, np.ndarray]], norm: float | list[float], reps: int = REPS, seed: int = 0
-) -> tuple[float, float, float]:
-    """The mean over tasks of `(mean(a) - mean(b)) / norm`, with a 95% interval resampling seeds within each task.
+def _moments(x: np.ndarray) -> tuple[float, float, int]:
+    """Mean, variance of the mean (0 for one value: a published figure is a fixed point) and count."""
+    x = np.asarray(x, float)
+    return float(x.mean()), (float(x.var(ddof=1)) / len(x) if len(x) > 1 else 0.0), len(x)
 
-    `norm` is one score for every task, or one per pair (each task's normalising score in a reference).
+
+def _satterthwaite(parts: list[tuple[float, int]]) -> float:
+    """Welch-Satterthwaite degrees of freedom of a sum of independent variance terms `(v, n)` (n - 1 df each)."""
+    total = sum(v for v, _ in parts)
+    tail = sum(v * v / (n - 1) for v, n in parts if n > 1 and v > 0)
+    return total * total / tail if tail > 0 else float("inf")
+
+
+def welch(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """`mean(a) - mean(b)`, its standard error and Welch's degrees of freedom (a `b` of one value is a fixed
+    point: a one-sample t)."""
+    (ma, va, na), (mb, vb, nb) = _moments(a), _moments(b)
+    return ma - mb, float(np.sqrt(va + vb)), _satterthwaite([(va, na), (vb, nb)])
+
+
+def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """`mean(a) - mean(b)` and its 95% Welch t interval.
+
+    Chosen by coverage (`tests/test_coverage.py`): at 5 seeds an arm it covers about 95% with normal and with
+    lognormal returns, where the percentile bootstrap covered about 88%. Closed form: no resampling error.
     """
-    norms = [float(norm)] * len(pairs) if np.isscalar(norm) else [float(n) for n in norm]
-    if len(norms) != len(pairs):
-        raise ValueError(f"aggregate_difference: {len(pairs)} tasks but {len(norms)} normalising scores.")
-    rng = np.random.default_rng(seed)
-    draws = np.zeros(reps)
-    for (a, b), n in zip(pairs, norms):
-        draws += (rng.choice(a, (reps, len(a))).mean(1) - rng.choice(b, (reps, len(b))).mean(1)) / n
-    draws /= len(pairs)
-    low, high = np.percentile(draws, [2.5, 97.5])
-    point = float(np.mean([(a.mean() - b.mean()) / n for (a, b), n in zip(pairs, norms)]))
-    return point, float(low), float(high)
+    d, se, df = welch(a, b)
+    half = t_quantile(df) * se if se > 0 else 0.0
+    return d, d - half, d + half
+
+
+def normalised_difference(a: np.ndarray, b: np.ndarray, floor: float) -> tuple[float, list[tuple[float, int]]]:
+    """`(mean(a) - mean(b)) / (mean(b) - floor)`: the difference as a share of the baseline's progress over the
+    uniform-random policy's return `floor`, and its delta-method variance terms `(v, n)` (the baseline's mean is
+    in the denominator too, so its spread is carried, not treated as known)."""
+    (ma, va, na), (mb, vb, nb) = _moments(a), _moments(b)
+    progress = mb - floor
+    if not progress > 0:
+        raise ValueError(f"a normalised difference needs the baseline above the random policy ({mb} <= {floor}).")
+    # The ratio's first-order expansion: d/d(ma) = 1/P, d/d(mb) = -(ma - floor)/P^2.
+    return (ma - mb) / progress, [(va / progress**2, na), (vb * (ma - floor) ** 2 / progress**4, nb)]
+
+
+def aggregate(pairs: list[tuple[np.ndarray, np.ndarray]], floors: list[float]) -> tuple[float, float, float]:
+    """The mean over tasks of each task's `normalised_difference`, its standard error (delta method) and
+    Welch-Satterthwaite degrees of freedom over every arm's and task's seeds: tasks weigh equally on one scale,
+    the baseline's progress over the uniform-random policy on each."""
+    if len(floors) != len(pairs):
+        raise ValueError(f"aggregate: {len(pairs)} tasks but {len(floors)} random-policy returns.")
+    points, parts = [], []
+    for (a, b), floor in zip(pairs, floors):
+        g, terms = normalised_difference(a, b, floor)
+        points.append(g)
+        parts += [(v / len(pairs) ** 2, n) for v, n in terms]
+    return float(np.mean(points)), float(np.sqrt(sum(v for v, _ in parts))), _satterthwaite(parts)
+
+
+def aggregate_difference(pairs: list[tuple[np.ndarray, np.ndarray]], floors: list[float]) -> tuple[float, float, float]:
+    """`aggregate`'s point and its 95% t interval."""
+    point, se, df = aggregate(pairs, floors)
+    half = t_quantile(df) * se if se > 0 else 0.0
+    return point, point - half, point + half
 
 
 def mean_band(values: np.ndarray, reps: int = BAND_REPS, seed: int = 0) -> np.ndarray:

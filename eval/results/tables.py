@@ -13,7 +13,7 @@ import itertools
 import numpy as np
 
 from eval.plot import has_rows
-from eval.results.comparisons import compare, precision_of
+from eval.results.comparisons import compare, floor, precision_of
 from eval.results.reference import Reference
 from eval.results.stats import MIN_SEEDS, at, estimates
 from eval.results.verdicts import Verdict
@@ -51,15 +51,16 @@ def results(groups, budgets: list[int] | None, baseline: str | None) -> list[Tas
         for step in _budgets(groups, env, budgets):
             scores = {a: v for a in agents if len(v := at(groups[env, a], step))}
             runs = {a: len(groups[env, a]) for a in agents}
-            out.append(TaskResult(env, step, scores, runs, _differences(scores, baseline)))
+            out.append(TaskResult(env, step, scores, runs, _differences(scores, baseline, floor(groups, env))))
     return out
 
 
-def _differences(scores: dict[str, np.ndarray], baseline: str | None) -> dict[str, Verdict]:
-    """Each agent's difference from `baseline` (interval, margin), where both have `MIN_SEEDS` seeds."""
+def _differences(scores: dict[str, np.ndarray], baseline: str | None, low: float | None) -> dict[str, Verdict]:
+    """Each agent's difference from `baseline` (interval, margin from the random policy's return `low`), where
+    both have `MIN_SEEDS` seeds."""
     if baseline not in scores:
         return {}
-    found = {a: compare(v, scores[baseline]) for a, v in scores.items() if a != baseline}
+    found = {a: compare(v, scores[baseline], low) for a, v in scores.items() if a != baseline}
     return {a: v for a, v in found.items() if v is not None}
 
 

@@ -6,6 +6,7 @@ Training episodes act on the policy's samples and evaluation on `tanh(mu)`, so t
 
 from __future__ import annotations
 
+import functools
 import os
 
 import numpy as np
@@ -17,12 +18,27 @@ EPISODE = 1000  # The longest episode: a seed's last episode by a budget must en
 
 
 def episodes(run: str) -> tuple[dict | None, list[dict[str, str]]]:
-    """A run's config and its train.csv rows, one an episode, in order; `[]` without a train.csv."""
+    """A run's config and its train.csv rows, one an episode, in order; `[]` without a train.csv (read once while
+    the files are unchanged: every table of a page reads the same runs; callers do not change what it returns)."""
+    stamp = tuple(_stamp(os.path.join(run, *p)) for p in (("config.json",), ("metrics", "train.csv")))
+    return _episodes(run, stamp)
+
+
+def _stamp(path: str) -> tuple[int, int] | None:
+    try:
+        found = os.stat(path)
+    except OSError:
+        return None
+    return found.st_mtime_ns, found.st_size
+
+
+@functools.lru_cache(maxsize=4096)
+def _episodes(run: str, stamp) -> tuple[dict | None, list[dict[str, str]]]:
     from launch.loggers import read_rows
     from launch.training.resolve import read_config_json
 
     path = os.path.join(run, "metrics", "train.csv")
-    if not os.path.exists(path):
+    if stamp[1] is None:
         return read_config_json(run), []
     _, rows = read_rows(path)
     return read_config_json(run), [r for r in rows if r.get("episode_return") not in (None, "")]
@@ -84,6 +100,7 @@ def training_comparisons(
     """Each arm's last-training-episode return minus `baseline`'s per task at `step`, by the margin rule, with the
     same metric `LOOKBACK` evaluation intervals (`every`) earlier as its steadiness."""
     now = last_training_returns(runs, step, label)
+    floors = random_returns(runs)
     earlier = {s: last_training_returns(runs, s, label) for s in range(step - LOOKBACK * every, step, every) if s > 0}
     rows = []
     for env in sorted(now):
@@ -94,8 +111,8 @@ def training_comparisons(
             before = []
             for s, returns in earlier.items():
                 x, y = returns.get(env, {}).get(arm), returns.get(env, {}).get(baseline)
-                if x is not None and y is not None and (v := compare(x, y)) is not None:
+                if x is not None and y is not None and (v := compare(x, y, floors.get(env))) is not None:
                     before.append((s, v))
-            if (found := row(env, arm, baseline, step, a, b, before)) is not None:
+            if (found := row(env, arm, baseline, step, a, b, before, floor=floors.get(env))) is not None:
                 rows.append(found)
     return rows

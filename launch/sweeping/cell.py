@@ -13,7 +13,7 @@ import time
 from typing import Any
 
 from launch.sweeping.grid import CELL_FILE, ROOT
-from launch.sweeping.machine import machine
+from launch.sweeping.machine import code_commit, machine
 
 
 def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
@@ -40,9 +40,11 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         os.chdir(cwd)
     os.makedirs(workdir, exist_ok=True)
     start = time.time()
+    commit = code_commit(ROOT)  # Each process's, in the log: a cell resumed across commits names each one.
     with open(os.path.join(workdir, "log.txt"), "a") as log, contextlib.redirect_stdout(log):
         with contextlib.redirect_stderr(log):
-            print(f"--- cell started at {time.strftime('%Y-%m-%d %H:%M:%S')} (pid {os.getpid()})", flush=True)
+            stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+            print(f"--- cell started at {stamp} (pid {os.getpid()}, commit {commit})", flush=True)
             try:
                 summary = train(config)
             except USER_ERRORS as error:  # Reported by the sweep in one line, not retried: a rerun cannot fix it.
@@ -58,6 +60,7 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         "run_seconds": summary["wall_time"],
         # Seconds compare only across like machines: the CPU, torch and the threads it trained with.
         **machine(config.get("threads") or torch.get_num_threads(), torch.__version__),
+        "commit": commit,
     }
     if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:
         with open(os.path.join(workdir, CELL_FILE + ".tmp"), "w") as f:

@@ -1,4 +1,5 @@
-"""What a cell ran on, recorded in its `cell.json`: the CPU, the torch version, the thread count and its niceness.
+"""What a cell ran on, recorded in its `cell.json`: the CPU, the torch version, the thread count, its niceness and
+the commit of the code it ran (a page checks that against the commit that declared the study's reading).
 
 Seconds compare only across like machines, and a result table names the machine where cells differ.
 """
@@ -7,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import subprocess
 
 NOT_RECORDED = "not recorded"  # What a table says of a cell written before its field was recorded.
 
@@ -31,3 +33,21 @@ def machine(threads: int, torch_version: str) -> dict[str, object]:
     """A cell's machine fields: `cpu`, `torch`, `threads` (the torch threads it trained with) and `niceness`
     (its process's, 0 unless lowered: a niced cell gives way to whatever else runs, and its seconds say so)."""
     return {"cpu": cpu(), "torch": torch_version, "threads": int(threads), "niceness": os.nice(0)}
+
+
+def code_commit(root: str) -> str:
+    """The git commit of the checkout at `root`, with `+changes` where its tracked files differ from it, or
+    `NOT_RECORDED` outside a git checkout: which code a cell ran."""
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True, timeout=30)
+        dirty = subprocess.run(
+            ["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return NOT_RECORDED
+    if head.returncode != 0:
+        return NOT_RECORDED
+    return head.stdout.strip() + ("+changes" if dirty.stdout.strip() else "")

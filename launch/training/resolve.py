@@ -67,6 +67,8 @@ def resolve_config(config, saved: dict[str, Any] | None = None) -> dict[str, Any
     for key in _NON_NEGATIVE:
         _check(_is_int(cfg[key]) and cfg[key] >= 0, key, "an integer >= 0", cfg[key])
     _check(_is_int(cfg["seed"]) and cfg["seed"] >= 0, "seed", "an integer >= 0", cfg["seed"])
+    if "min_replay" in cfg["agent"] and cfg["agent"]["min_replay"] is None:
+        cfg["agent"]["min_replay"] = cfg["start_steps"]  # The default: no update before the random phase ends.
     cfg["seeds"] = _resolve_seeds(cfg)
     from launch.loggers.run_loggers import check_names  # No torch: the loggers import theirs when built.
 

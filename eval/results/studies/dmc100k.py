@@ -3,7 +3,8 @@ authors' SSPG on two of them, and the precision controls.
 
 Cells: `sweeps/dmc100k.py` and `sweeps/dmc100k_official.py`. Questions, each a verdict table by the
 margin rule (`eval.results.verdicts`), every verdict checked at the two evaluations before 100k:
-every arm against `sac`, per task and over all six (returns / 1000); the temperature study's pairs;
+every arm against `sac`, per task and over all six (each as a share of the baseline's progress over the
+uniform-random policy); the temperature study's pairs;
 what the precision and the compiled update alone do (the controls on cartpole-swingup).
 """
 
@@ -15,6 +16,7 @@ from eval.results import comparisons as cmp
 from eval.results.learners import learner_stats, learners_table
 from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
 from eval.results.published import against_references
+from eval.results.reading import study_reading
 from eval.results.reference import load_reference
 from eval.results.tables import results
 
@@ -48,10 +50,11 @@ PROTOCOL = """\
   evaluation (`tanh(mu)`, 10 episodes) every 10k on a separately seeded environment.
 - Precision: the first 19 cells ran in bfloat16 on a Xeon with AMX, the rest in float32. A cell keeps its
   precision; rows that cross precisions say so, and the controls below say what precision does.
-- Intervals: 95% stratified bootstrap over seeds (rliable) for means and IQMs; differences resample seeds
-  within each arm. With 5 seeds such intervals run narrow: read them as a guide.
-- Verdicts: the margin rule, declared before the data (10% of the baseline's mean at 100k; over tasks, 10%
-  of its mean normalised score); see [the protocol of verdicts](verdicts.md).
+- Intervals: 95% stratified bootstrap over seeds (rliable) for the tables' means and IQMs; differences use
+  Welch t intervals, chosen by a coverage test (the bootstrap covered about 88% at 5 seeds).
+- Verdicts: the rule of [verdicts](verdicts.md): margin 10% of the baseline's progress over the uniform-random
+  policy at 100k (its return from every cell's random-phase episodes); over tasks, each difference as a share
+  of that progress, equal weights, margin 0.1. The reading below says when it was declared.
 - Run: `python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k` and the same
   for `sweeps/dmc100k_official.py`; finished cells are skipped.
 """
@@ -80,10 +83,20 @@ def _neither(groups, row: cmp.Comparison) -> cmp.Comparison:
 
 
 def _over_tasks(groups, pairs) -> list[cmp.Comparison]:
-    envs = sorted({e for e, _ in groups})
-    norm = {e: NORM for e in envs}
-    found = [cmp.aggregate_comparison(groups, STEP, arm, base, norm, envs) for arm, base in pairs]
-    return [r for r in found if r is not None]
+    """Each pair over the tasks both have and the aggregate can hold (the baseline above the random policy);
+    the task column names them where they are fewer than six."""
+    import dataclasses
+
+    found = []
+    for arm, base in pairs:
+        both = sorted({e for e, a in groups if a == arm} & {e for e, a in groups if a == base})
+        envs = cmp.aggregable(groups, STEP, base, both)
+        if len(envs) < 2 or (r := cmp.aggregate_comparison(groups, STEP, arm, base, envs)) is None:
+            continue
+        if len(envs) < 6:
+            r = dataclasses.replace(r, env=f"{r.env} ({', '.join(e.split(':')[-1] for e in envs)})")
+        found.append(r)
+    return found
 
 
 def build() -> Study:
@@ -101,6 +114,7 @@ def build() -> Study:
     body = [
         "## Protocol\n",
         PROTOCOL,
+        study_reading(NAME, STEP, study_cells(NAME)),
         cells_status(cells),
         *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
         "## Each task\n",
@@ -108,14 +122,14 @@ def build() -> Study:
         f"![DMC-100k curves]({NAME}.png)\n",
         "## Every arm against sac\n",
         cmp.table(per_task),
-        "Over all six tasks (returns / 1000):\n",
+        "Over the tasks (each difference as a share of the baseline's progress over the random policy):\n",
         cmp.table(overall, digits=3),
         "## The temperature study\n",
         "Is SSPG ahead of SAC with the same kind of temperature? (a) and (b) answer it for each kind; round 2's "
         "gap is SSPG at the authors' alpha against SAC as shipped; (c) is what learning alpha gives SSPG; the "
         "last pair is what fixing alpha at 0.2 does to SAC.\n",
         _questions(temperature, TEMPERATURE),
-        "Over all six tasks (returns / 1000):\n",
+        "Over the tasks (each difference as a share of the baseline's progress over the random policy):\n",
         _questions(temperature_overall, TEMPERATURE, digits=3),
         "## The precision controls (cartpole-swingup)\n",
         _controls(controls),
@@ -177,10 +191,10 @@ def _controls(rows: list[cmp.Comparison]) -> str:
 
 
 def _headline(overall: list[cmp.Comparison], per_task: list[cmp.Comparison], controls=()) -> str:
-    lines = ["| arm - sac | over 6 tasks (returns / 1000) | verdict | per task |", "|---|---|---|---|"]
+    lines = ["| arm - sac | over the tasks (share of sac's progress) | verdict | per task |", "|---|---|---|---|"]
     for r in overall:
         tasks = [t for t in per_task if t.arm == r.arm]
-        lines.append(f"| {r.arm} | {r.verdict.shown(3)} | **{r.verdict.word}** | {cmp.counts(tasks)} |")
+        lines.append(f"| {r.arm} | {r.verdict.shown(3)} | **{r.verdict.said}** | {cmp.counts(tasks)} |")
     shown = {r.arm for r in overall}
     across = sorted({r.arm for r in per_task if r.arm in shown and r.precisions[0] != r.precisions[1]})
     if across:  # The index says which rows cross precisions and what the one clean control found.

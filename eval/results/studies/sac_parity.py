@@ -21,6 +21,7 @@ from eval.results import comparisons as cmp
 from eval.results.figures import figure
 from eval.results.page import PAGES, RESULTS, Study, cells_status, machines_table, study_cells
 from eval.results.published import where
+from eval.results.reading import study_reading
 from eval.results.reference import load_reference
 from eval.results.stats import at, mean_difference
 from eval.results.tables import tables
@@ -99,6 +100,7 @@ def build() -> Study:
     body = [
         "## Protocol\n",
         protocol,
+        study_reading(NAME, STEP, study_cells(NAME)),
         status,
         *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
         "## What it finds\n",
