@@ -26,6 +26,9 @@ class RunError(ValueError):
     """A folder that holds no run."""
 
 
+ABSURD = 1e30  # A return this large is damage: past any episode's sum of rewards, it overflows a mean of seeds.
+
+
 def find_runs(paths: list[str]) -> list[str]:
     """Workdirs (folders with `config.json` and `metrics/eval.csv`) under `paths`."""
     runs = []
@@ -88,11 +91,18 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
         rows = read_rows(path, warn)[1] if os.path.exists(path) else []
         steps = np.array([int(float(r["step"])) for r in rows], dtype=int)
         returns = np.array([float(r["eval_return_mean"]) for r in rows])
-        bad = np.flatnonzero(~np.isfinite(returns))
+        bad = np.flatnonzero(~np.isfinite(returns) | (np.abs(returns) >= ABSURD))
         if len(bad):
             raise RunError(
                 f"{path}: the row at step {steps[bad[0]]} has eval_return_mean {returns[bad[0]]}, not a finite "
-                "number; no statistic over it would mean anything: rerun that run, or remove it from the folder."
+                f"return (beyond +-{ABSURD:g}, no episode's return): no statistic over it would mean anything: rerun "
+                "that run, or remove it from the folder."
+            )
+        repeated = [int(x) for x in np.unique(steps) if (steps == x).sum() > 1]
+        if repeated:
+            raise RunError(
+                f"{path}: step {repeated[0]} has {(steps == repeated[0]).sum()} rows; a step's evaluation is one row "
+                "(a copied or merged file?): keep one of them, or rerun that run."
             )
         groups[(config["env"], agent_label(config))].append(
             {

@@ -128,3 +128,26 @@ def test_a_package_of_the_users_own_still_resolves(tmp_path, monkeypatch):
     (tmp_path / "mine" / "tasks.py").write_text("def make():\n    return 7\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     assert import_paths.resolve("mine.tasks:make", "env")() == 7
+
+
+@pytest.mark.parametrize("link", ["folder", "file"])
+def test_a_run_refuses_checkpoints_that_resolve_outside_its_workdir(tmp_path, link):
+    from configs import smoke
+    from launch.training import train
+    from launch.training.resolve import ConfigError
+
+    other = tmp_path / "other" / "checkpoints"
+    other.mkdir(parents=True)
+    (other / "ckpt-200.pt").write_bytes(b"theirs")
+    workdir = tmp_path / "mine"
+    workdir.mkdir()
+    if link == "folder":
+        (workdir / "checkpoints").symlink_to(other)
+    else:
+        (workdir / "checkpoints").mkdir()
+        (workdir / "checkpoints" / "ckpt-200.pt").symlink_to(other / "ckpt-200.pt")
+    config = smoke.get_config()
+    config.workdir = str(workdir)
+    with pytest.raises(ConfigError, match="resolves outside this run's workdir"):
+        train.setup(config)
+    assert (other / "ckpt-200.pt").read_bytes() == b"theirs"  # Neither written nor pruned.

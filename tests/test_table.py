@@ -359,3 +359,26 @@ def test_a_mean_of_several_runs_is_still_held_against_our_mean(tmp_path):
         reading
     )
     assert "of our seeds" not in reading
+
+
+@pytest.mark.parametrize(
+    "rows, said",
+    [
+        ([(1000, 5.0), (2000, -1e308)], "not a finite return"),  # Overflowed a mean: +5e307 [+0, +nan] once.
+        ([(1000, 5.0), (1000, 7.0)], "step 1000 has 2 rows"),  # Two rows of one step conflict.
+        ([(1000, 5.0), (1000, 5.0)], "step 1000 has 2 rows"),  # Duplicated: it would count twice somewhere.
+    ],
+)
+def test_an_absurd_or_repeated_evaluation_row_is_refused_naming_the_file(tmp_path, rows, said):
+    import csv
+
+    from eval.plot import RunError
+
+    run = fake_run(tmp_path, "dmc:a-run", "sac", 0, [1.0])
+    with open(run / "metrics" / "eval.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["step", "eval_return_mean", "eval_return_std", "eval_episodes", "wall_time"])
+        writer.writerows([step, value, 0, 5, 0] for step, value in rows)
+    with pytest.raises(RunError, match=said) as caught:
+        load_groups(find_runs([str(tmp_path)]))
+    assert "eval.csv" in str(caught.value) and "\n" not in str(caught.value)

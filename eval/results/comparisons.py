@@ -191,7 +191,7 @@ def table(rows: list[Comparison], digits: int | None = None) -> str:
             before = "-"
         decide = "-"
         if r.verdict.word == "undecided":
-            decide = _to_decide(r.to_decide) if r.estimated else "not estimated"
+            decide = to_decide_said(r.to_decide) if r.estimated else "not estimated"
         word = f"**{r.verdict.word}**" + (" (worse, within the margin)" if r.verdict.within else "")
         word += f" ({r.note})" if r.note else ""
         lines.append(
@@ -201,7 +201,7 @@ def table(rows: list[Comparison], digits: int | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _to_decide(found: tuple | None) -> str:
+def to_decide_said(found: tuple | None) -> str:
     """`tens (post hoc 12; 8 to 60 over resampled inputs)`: the order of magnitude first, then its numbers."""
     if found is None:
         return "not estimated"

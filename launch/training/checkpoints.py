@@ -49,6 +49,19 @@ def list_checkpoints(directory: str) -> list[str]:
     return [os.path.join(directory, n) for _, n in sorted(found)]
 
 
+def outside_workdir(workdir: str) -> str | None:
+    """The first of `workdir`'s `checkpoints/` folder and its `ckpt-<step>.pt` files that is a link resolving
+    outside `workdir` (another workdir's folder, a file elsewhere), or None: a run owns what it writes and prunes."""
+    home = os.path.realpath(workdir)
+    directory = checkpoint_dir(workdir)
+    for path in [directory, *list_checkpoints(directory)]:
+        if os.path.islink(path):
+            real = os.path.realpath(path)
+            if real != home and not real.startswith(home + os.sep):
+                return path
+    return None
+
+
 def save(directory: str, step: int, state: dict[str, Any], keep: int = 2) -> str:
     """Writes `state` as `ckpt-<step>.pt`, points `latest` at it, keeps the newest `keep`.
 

@@ -105,6 +105,12 @@ def setup(config) -> Run:
                 f"{ckpt_dir} is a file, not a folder, so no checkpoint could be written there: move it aside "
                 "(or choose another --config.workdir)."
             )
+        owned = checkpoints.outside_workdir(workdir)
+        if owned:  # Writing or pruning there would touch another workdir's checkpoints, or any file it points at.
+            raise ConfigError(
+                f"{owned} resolves outside this run's workdir {workdir}: a run writes and prunes only checkpoints of "
+                "its own; replace the link with a real folder or file (or choose another --config.workdir)."
+            )
         checkpoints.remove_stale(ckpt_dir)
         with contextlib.suppress(FileNotFoundError):
             os.remove(os.path.join(workdir, STOP_FILE))  # A stop request of an earlier run.

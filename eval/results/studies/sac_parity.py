@@ -210,7 +210,7 @@ def _words(parity, effects, confirmed, simba, groups, changed=(), v4_said="") ->
         elif r.verdict.word == "behind":
             said = f"ours falls short of SB3 by {-r.verdict.difference:.0f} ({r.verdict.shown()})"
         else:
-            said = f"the data cannot decide parity with SB3 (about {r.to_decide or 'more than 200'} seeds would)"
+            said = f"the data cannot decide parity with SB3 (seeds to decide: {cmp.to_decide_said(r.to_decide)})"
         bullets.append(f"- {r.task}: {said}; `sac - sb3-sac` {r.verdict.shown()}, margin {r.verdict.margin:.0f}.")
     missing = [t for t in PEER_TASKS if t not in {r.env for r in parity}]
     if missing:
