@@ -36,6 +36,11 @@ class FeedForwardActor(Actor):
         self._seed_index = seed_index
         self._device = next(policy.parameters()).device
 
+    @property
+    def policy(self) -> Policy:
+        """The policy it acts with (K seeds; one for an evaluation actor)."""
+        return self._policy
+
     def select_action(self, observations: np.ndarray) -> np.ndarray:
         with torch.inference_mode():
             obs = torch.from_numpy(np.asarray(observations, np.float32)).to(self._device)

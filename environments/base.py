@@ -199,6 +199,10 @@ class TaskEnvironment(dm_env.Environment, abc.ABC):
             return dm_env.TimeStep(_LAST, reward, _ONE, obs)
         return dm_env.TimeStep(_MID, reward, _ONE, obs)
 
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The task's own action bounds `(low, high)`, which actions in [-1, 1] are rescaled to."""
+        return self._action_offset - self._action_scale, self._action_offset + self._action_scale
+
     def _to_task_units(self, action) -> np.ndarray:
         action = np.asarray(action)
         if action.shape != self._action_shape:

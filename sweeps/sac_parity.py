@@ -33,6 +33,7 @@ ARMS = {
 }
 
 
+PEERS = ("sb3-sac",)  # Written beside the cells by benchmarks/sb3_sac_cells.py, read by the page.
 # Run on Walker2d-v5 too: the arms ahead of `sac` on Hopper-v5 (a finding needs a second task before it is a cause).
 CONFIRM = ("sac-no-warmup-updates",)
 

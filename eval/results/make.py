@@ -11,6 +11,7 @@ regenerates every page byte for byte (every bootstrap draws from a fixed seed).
 from __future__ import annotations
 
 import os
+import sys
 
 from eval.results import verdicts
 from eval.results.page import PAGES, ROOT, Study
@@ -87,8 +88,15 @@ def index(found: list[Study]) -> str:
 
 
 def main() -> int:
+    from eval.plot import RunError
+    from eval.results.page import ResultsError
+
     os.makedirs(PAGES, exist_ok=True)
-    found = studies()
+    try:
+        found = studies()  # Every page built before any is written: a refusal writes none.
+    except (ResultsError, RunError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
     for study in [*found, verdicts_page()]:
         write(study)
     with open(os.path.join(ROOT, "RESULTS.md"), "w") as f:

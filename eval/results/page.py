@@ -20,13 +20,50 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 PAGES = os.path.join(ROOT, "docs", "results")
 
 
+class ResultsError(ValueError):
+    """A committed study's logs that a page cannot be generated from without losing or hiding something."""
+
+
 def study_cells(*names: str) -> list[Cell]:
-    """Every cell of `sweeps/<name>.py` under `benchmarks/results/<name>/`, for each name (runnable here or not)."""
+    """Every cell of `sweeps/<name>.py` under `benchmarks/results/<name>/`, for each name (runnable here or not).
+
+    Raises:
+      ResultsError: a committed cell whose record says finished but whose files do not agree (a deleted or cut
+        log, an unreadable `cell.json`), or a folder of an arm the study does not declare.
+    """
     cells = []
     for name in names:
-        sweep = load_python_file(f"sweeps/{name}.py", "sweep file", f"sweeps/{name}.py").get_config()
-        cells += expand(sweep, os.path.join(RESULTS, name), check=False)
+        module = load_python_file(f"sweeps/{name}.py", "sweep file", f"sweeps/{name}.py")
+        found = expand(module.get_config(), os.path.join(RESULTS, name), check=False)
+        _check_committed(os.path.join(RESULTS, name), found, getattr(module, "PEERS", ()))
+        cells += found
     return cells
+
+
+def _check_committed(directory: str, cells: list[Cell], peers=()) -> None:
+    """Refuses, in one line naming the file, what would change a page without a word. `peers`: arms another
+    runner writes beside the sweep's cells (the sweep file's `PEERS`), which a page reads too."""
+    declared = {tuple(os.path.relpath(c.workdir, directory).split(os.sep)[:2]) for c in cells}
+    if os.path.isdir(directory):
+        for env in sorted(os.listdir(directory)):
+            if not os.path.isdir(os.path.join(directory, env)):
+                continue
+            for arm in sorted(os.listdir(os.path.join(directory, env))):
+                if (env, arm) not in declared and arm not in peers and os.path.isdir(os.path.join(directory, env, arm)):
+                    raise ResultsError(
+                        f"{relative(os.path.join(directory, env, arm))} is not a cell of its study's sweep file (an "
+                        "arm or task it does not declare): declare it in the sweep file, or remove the folder."
+                    )
+    for cell in cells:
+        record = os.path.join(cell.workdir, CELL_FILE)
+        if not os.path.exists(record):
+            continue
+        if finished(cell) is None:
+            raise ResultsError(
+                f"{relative(record)} says the cell ran, but its files do not agree (an unreadable record, or a seed's "
+                "config.json or metrics/eval.csv missing or cut before the budget): restore them from git, or remove "
+                "the cell to rerun it; no page is written from it as it is."
+            )
 
 
 def cells_status(cells: list[Cell]) -> str:

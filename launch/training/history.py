@@ -1,7 +1,8 @@
 """What a resumed run finds of its own history: each seed's saved evaluations, and the rows lost between runs.
 
 A checkpoint at step S promises an evaluation row at every `eval_every` up to S and training rows up to
-about S; a `metrics/` deleted or emptied since would otherwise resume silently with a gap. The gap is
+about S, one an episode, numbered without a gap; a `metrics/` deleted, emptied or cut in the middle since would
+otherwise resume silently with a gap. The gap is
 said in one line per file, naming the rows that are missing; the run goes on (the weights are whole).
 """
 
@@ -45,6 +46,14 @@ def gaps(cfg: dict[str, Any], seed_workdirs: list[str], step: int, episode: int)
             )
         path = os.path.join(where, "metrics", "train.csv")
         rows = _rows(path)
+        missing = _missing_episodes(rows)
+        if missing:  # Rows cut from the middle: the episode counter, one a row, skips them.
+            first, last_missing, count = missing
+            which = f"episode {first}" if count == 1 else f"episodes {first} to {last_missing} ({count} missing)"
+            said.append(
+                f"warning: {path} has no rows for {which}, before the checkpoint's step {step}: that history was "
+                "lost (deleted since); training goes on and writes its rows from here."
+            )
         last = int(float(rows[-1]["step"])) if rows else 0
         if step - last > episode:
             since = f"ends at step {last}" if rows else "has no rows"
@@ -54,6 +63,18 @@ def gaps(cfg: dict[str, Any], seed_workdirs: list[str], step: int, episode: int)
                 "from here."
             )
     return said
+
+
+def _missing_episodes(rows: list[dict[str, str]]) -> tuple[int, int, int] | None:
+    """The first and last episode numbers absent between train.csv's first and last rows, and how many."""
+    try:
+        episodes = sorted({int(float(r["episode"])) for r in rows if r.get("episode") not in (None, "")})
+    except ValueError:
+        return None
+    if len(episodes) < 2:
+        return None
+    gaps = sorted(set(range(episodes[0], episodes[-1] + 1)) - set(episodes))
+    return (gaps[0], gaps[-1], len(gaps)) if gaps else None
 
 
 def evaluation_row(step: int, returns, wall_time: float) -> dict[str, Any]:

@@ -224,7 +224,11 @@ def _words(parity, effects, confirmed, simba, groups, changed=(), v4_said="") ->
     if len(effects) < len(ARMS):
         bullets.append(f"- {len(ARMS) - len(effects)} of the {len(ARMS)} one-change arms have not reached 100k yet.")
     elif not ahead:
-        bullets.append("- No single change is ahead of `sac` by its interval: none of them, alone, explains the gap.")
+        bullets.append(
+            "- No single change is ahead of `sac` by its interval: none is shown, alone, to explain the gap (an "
+            "undecided difference is not shown to be zero either); the field's-protocol study re-runs the first "
+            "on other seeds."
+        )
     for arm in dict.fromkeys(r.arm for r in changed):
         bullets.append(_against_peer([r for r in changed if r.arm == arm]))
     if v4_said:

@@ -1,5 +1,7 @@
-"""A workdir someone else gave you runs no code: an import path in its saved config that points into a
-run's, a sweep's or a results folder is refused before anything is imported, by every entry point."""
+"""Folders you did not write, and logs damaged since: a workdir someone else gave you runs no code (an import path
+in its saved config that points into a run's, a sweep's or a results folder is refused before anything is imported,
+by every entry point); a run writes only checkpoints of its own; history cut from a log is named on a resume; a
+damaged committed study is refused rather than paged in silence."""
 
 from __future__ import annotations
 
@@ -151,3 +153,50 @@ def test_a_run_refuses_checkpoints_that_resolve_outside_its_workdir(tmp_path, li
     with pytest.raises(ConfigError, match="resolves outside this run's workdir"):
         train.setup(config)
     assert (other / "ckpt-200.pt").read_bytes() == b"theirs"  # Neither written nor pruned.
+
+
+def test_training_rows_cut_from_the_middle_of_train_csv_are_named_on_a_resume(tmp_path):
+    from launch.training import history
+
+    (tmp_path / "metrics").mkdir()
+    rows = [(100 * e, e) for e in (1, 2, 3, 6, 7)]  # Episodes 4 and 5 deleted by hand.
+    (tmp_path / "metrics" / "train.csv").write_text(
+        "step,episode,episode_return\n" + "".join(f"{s},{e},1.0\n" for s, e in rows)
+    )
+    (tmp_path / "metrics" / "eval.csv").write_text("step,eval_return_mean\n700,1.0\n")
+    said = history.gaps({"eval_every": 700}, [str(tmp_path)], 700, 100)
+    assert len(said) == 1 and "has no rows for episodes 4 to 5 (2 missing)" in said[0], said
+    whole = tmp_path / "whole"
+    (whole / "metrics").mkdir(parents=True)
+    (whole / "metrics" / "train.csv").write_text("step,episode,episode_return\n100,1,1.0\n200,2,1.0\n")
+    (whole / "metrics" / "eval.csv").write_text("step,eval_return_mean\n200,1.0\n")
+    assert history.gaps({"eval_every": 200}, [str(whole)], 200, 100) == []
+
+
+def _cut(path):
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:-2]))  # The last evaluations gone: the cell no longer reaches its budget.
+
+
+@pytest.mark.parametrize(
+    "damage, said",
+    [
+        (lambda cell: (cell / "seed2" / "metrics" / "eval.csv").unlink(), "files do not agree"),
+        (lambda cell: _cut(cell / "seed0" / "metrics" / "eval.csv"), "files do not agree"),
+        (lambda cell: (cell / "cell.json").write_text("{not json"), "files do not agree"),
+        (lambda cell: (cell.parent.parent / "stray-arm" / "seeds0-4").mkdir(parents=True), "is not a cell of"),
+    ],
+)
+def test_a_damaged_committed_study_is_refused_not_paged_in_silence(tmp_path, monkeypatch, damage, said):
+    import shutil
+
+    from eval.results import page
+
+    results = tmp_path / "results"
+    shutil.copytree(os.path.join(ROOT, "benchmarks", "results", "sac_parity"), results / "sac_parity")
+    monkeypatch.setattr(page, "RESULTS", str(results))
+    assert len(page.study_cells("sac_parity")) == 5  # The copy as committed reads.
+    damage(results / "sac_parity" / "gym_Hopper-v4" / "sac" / "seeds0-4")
+    with pytest.raises(page.ResultsError, match=said) as caught:
+        page.study_cells("sac_parity")
+    assert "\n" not in str(caught.value)
