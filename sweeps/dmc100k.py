@@ -23,14 +23,8 @@ compiled update was the default) it differs in precision *and* compilation; `sac
 (float32, `compile=False`) differs from `sac` in precision alone and from `sac-float32` in
 compilation alone.
 
-Cost, measured: the first four float32 cells (`sac-fixed` on ball_in_cup-catch, cartpole-swingup
-and reacher-easy, and `sac-float32`; compiled update, one thread each, two at a time) took 7116 s,
-7281 s, 6878 s and 7021 s on a 2-core Xeon (Ice Lake, AVX-512), about 2 hours a cell, with the test
-suite running beside them for part of it (with only the two cells running, each trained about 20
-steps a second: the `steps_per_second` column of their train.csv). The last two, `sac-fixed` on
-cheetah-run and walker-walk, took 7337 s and 7535 s on the run's clock (the last evaluation's
-`wall_time`; each was resumed once from its 10k checkpoint across a session's end, and the clock
-counts neither the steps lost past that checkpoint nor the processes' start-up).
+What each finished cell cost is its `cell.json`, tabled on the page: about 2 hours a cell at one thread,
+two at a time, on a 2-core machine.
 """
 
 from ml_collections import config_dict

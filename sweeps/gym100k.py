@@ -2,51 +2,24 @@
 
     python launch/sweep.py --sweep=sweeps/gym100k.py --dir=benchmarks/results/gym100k
 
-The protocol of `sweeps/gym300k.py` at 100k steps, so it tests the claim early in training only:
-Hopper, Walker2d, HalfCheetah and Ant v5; arms `sspg` (the default: alpha learned from 1.0 toward
--|A| on H(s')), `sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting) and `sac`
-(as shipped); seeds 0-4 trained as one group per cell (12 cells), float32 (every CPU and GPU has
-it), one torch thread per cell, two cells at a time; deterministic evaluation (`tanh(mu)`, 10
-episodes) every 10k steps on a separate environment, training-episode returns in train.csv beside
-it. One table, one budget: 300k stays `sweeps/gym300k.py`'s, in its own folder.
+The protocol of `sweeps/gym300k.py` at 100k steps, so it tests the claim early in training only: the
+paper's six tasks (Ant, Hopper, Reacher, Swimmer, Walker2d, Humanoid v5) and HalfCheetah outside the claim;
+arms `sspg` and `sac` as shipped (alpha learned toward -|A|), `sspg-fixed` and `sac-fixed` (alpha fixed at
+0.2: the paper's and the authors' setting); seeds 0-4 trained as one group a cell, float32 (every CPU and
+GPU has it); deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment,
+training-episode returns in train.csv beside it. One table, one budget: 300k stays `sweeps/gym300k.py`'s.
 
-What it costs. The estimate made before any cell ran: a five-seed float32 group trains about 140
-seed-steps per second on both cores of the 2-core Xeon with the compiled update
-(`benchmarks/results/throughput_float32.txt`, Walker2d-v5) and the update alone runs at 0.55x that
-on one core (`update_speed`, 1 against 2 threads), so about 80 seed-steps per second a cell, 1.7 h
-for 500k seed-steps, about 1.8 h with its evaluations. Measured: the first two cells (Hopper-v5
-`sac` and `sspg-fixed`), two at a time, one thread each, on a 2-core Xeon with AMX (model 167),
-took 4958 s and 4859 s on the run's clock (`run_seconds` in their `cell.json`), about 20 steps a
-second a cell (100 seed-steps a second), 1.4 h a cell with its evaluations. On a 2-core AMD EPYC with
-AVX2 only, the same way, Walker2d-v5 `sac` and `sspg-fixed` took 7177 s and 7122 s, about 14-15 steps a
-second a cell, 2 h a cell (each cell's `cell.json` names the CPU it ran on). Ant-v5 is the slowest: its
-`sac` and `sspg-fixed` cells there, resumed at steps 24900 and 26400, ran the rest in 6151 s and 6072 s,
-about 12 steps a second a cell, 2.3 h a cell. The `sspg` cells there: Hopper-v5 and HalfCheetah-v5 from 0 in
-6242 s and 6206 s (about 16 steps a second a cell); Walker2d-v5 and Ant-v5, resumed at steps 27000 and 22500,
-ran the rest in 5176 s and 6595 s (about 14 and 12 steps a second). Two to four cells a session (two at a time).
+The first cells ran Hopper, Walker2d, HalfCheetah and Ant with `sspg`, `sspg-fixed` and `sac`; Reacher,
+Swimmer and Humanoid (the rest of the paper's Figure 1) joined later with the protocol unchanged,
+`sspg-fixed` at alpha 0.2 on Humanoid too (the authors use 0.1 there: the page says so), and `sac-fixed`
+(alpha 0.2, SAC) last, for the paper's pair at one temperature rule. The protocol is the paper's
+Algorithm 1 (updates through the random phase), pinned since the default moved to the field's.
 
-Reacher-v5, Swimmer-v5 and Humanoid-v5 (the rest of the paper's Figure 1) joined later with the protocol
-unchanged, `sspg-fixed` at alpha 0.2 on Humanoid too (the authors use 0.1 there: the page says so). Their
-cost, measured from their first cells on the 2-core AMD EPYC (AVX-512), two at a time, one thread each:
-Reacher-v5 `sspg` took 5650 s from 0 (about 18 steps a second a cell, 1.6 h; its `cell.json`); on a 2-core AMD
-EPYC with AVX2 only, Reacher-v5 `sac` and `sspg-fixed` took 6894 s and 6971 s from 0 (about 14.5 steps a second
-a cell, 1.9 h); Swimmer-v5 `sspg` and `sac` took 7062 s and 7080 s from 0 there (about 14 steps a second a
-cell, 2 h), and Swimmer-v5 `sspg-fixed`, resumed at step 27800, ran the rest in 4850 s (about 15 steps a
-second). A partial cell survives only on a machine kept to the next session: the partial Reacher-v5 `sac`
-(34.8k) and Humanoid-v5 `sspg` (30.6k, and later about 37k) cells were lost to fresh machines. Humanoid-v5
-two at a time would take about 3.7 h a cell (7.6 steps a second, below), more than a session. So a Humanoid
-cell runs alone on both cores: on the AVX2 EPYC, `benchmarks/cell_layout.py --env gym:Humanoid-v5 --precision
-float32` gives a five-seed Humanoid group
-about 69 seed-steps a second on two threads in one process against 76 in all for two one-thread processes (1.09x,
-two rounds; `benchmarks/results/cell_layout_humanoid.txt`), so one cell at two threads runs about 14 steps a
-second, about 2 h: one cell a session, finished from 0 on a fresh machine, 5 seeds kept, at the cost of 9% of the
-machine's throughput. Run each with `--threads=2 --max_concurrent=1`; its `cell.json` records
-the threads. Measured: Humanoid-v5 `sspg`, alone at two threads from 0 on a fresh AVX2 EPYC, took 6819 s
-(about 14.7 steps a second, 1.9 h with its evaluations), inside a session with an hour to spare; its `sac`,
-the same way from 0 on the same machine, 6543 s (about 15.3 steps a second); its `sspg-fixed` ran across two
-sessions on that machine, 40k steps in the first (niced beside a CI run for part of it) and the last 60k alone
-from its 40k checkpoint in 4100 s (about 14.6 steps a second). So each Humanoid cell is one session's run,
-started first thing, or two sessions' joined by resuming.
+How to run it: two cells at a time at one thread each (`--threads=1 --max_concurrent=2`), about 2 hours a
+cell on a 2-core machine; a Humanoid-v5 cell alone on both cores (`--threads=2 --max_concurrent=1`:
+two at a time would take about 3.7 h a cell, `benchmarks/results/cell_layout_humanoid.txt`). A partial cell
+resumes from its checkpoint on a machine that kept it. What each finished cell cost is its `cell.json`,
+tabled on the page.
 """
 
 from ml_collections import config_dict

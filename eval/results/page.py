@@ -99,6 +99,35 @@ def machines_table(workdirs: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def costs_table(cells: list[Cell]) -> str:
+    """What the finished cells cost, from their `cell.json`: per CPU and thread count, how many cells, the median
+    run clock (`run_seconds`, across resumes; older records: the last process's `seconds`) and steps a second."""
+    import statistics
+
+    by: dict[tuple[str, str], list[tuple[float, int]]] = collections.defaultdict(list)
+    for cell in cells:
+        record = finished(cell)
+        if record is None:
+            continue
+        seconds = record.get("run_seconds") or record.get("seconds")
+        if not isinstance(seconds, (int, float)) or seconds <= 0:
+            continue
+        key = (str(record.get("cpu", NOT_RECORDED)), str(record.get("threads", NOT_RECORDED)))
+        by[key].append((float(seconds), int(record["steps"])))
+    if not by:
+        return ""
+    lines = ["| CPU | threads | cells | median hours a cell | median steps a second a cell |", "|---|---|---|---|---|"]
+    for (cpu, threads), runs in sorted(by.items(), key=lambda item: (-len(item[1]), item[0])):
+        hours = statistics.median(s for s, _ in runs) / 3600
+        rate = statistics.median(n / s for s, n in runs)
+        lines.append(f"| {cpu} | {threads} | {len(runs)} | {hours:.1f} | {rate:.1f} |")
+    return (
+        "What the finished cells cost (their `cell.json`: `run_seconds`, the run's clock across resumes; a record "
+        "older than that field gives its last process's seconds, short for a resumed cell; two cells at a time "
+        "unless threads say 2; seconds compare only across like machines and loads):\n\n" + "\n".join(lines) + "\n"
+    )
+
+
 def relative(path: str) -> str:
     """`path` from the project's root, as pages cite it (no machine's paths)."""
     return os.path.relpath(path, ROOT)

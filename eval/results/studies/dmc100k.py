@@ -14,7 +14,7 @@ import os
 
 from eval.results import comparisons as cmp
 from eval.results.learners import learner_stats, learners_table
-from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
+from eval.results.page import RESULTS, Study, campaign, cells_status, costs_table, machines_table, study_cells
 from eval.results.published import against_references
 from eval.results.reading import study_reading
 from eval.results.reference import load_reference
@@ -117,6 +117,7 @@ def build() -> Study:
         study_reading(NAME, STEP, study_cells(NAME)),
         cells_status(cells),
         *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
+        costs_table(cells),
         "## Each task\n",
         tables,
         f"![DMC-100k curves]({NAME}.png)\n",

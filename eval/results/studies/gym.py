@@ -15,7 +15,7 @@ import os
 from eval.plot import agent_label, find_runs
 from eval.results import comparisons as cmp
 from eval.results.learners import learner_stats, learners_table
-from eval.results.page import RESULTS, Study, campaign, cells_status, machines_table, study_cells
+from eval.results.page import RESULTS, Study, campaign, cells_status, costs_table, machines_table, study_cells
 from eval.results.published import against_references
 from eval.results.reading import study_reading
 from eval.results.reference import load_reference
@@ -100,6 +100,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         reading,
         status,
         *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
+        costs_table(cells),
         "## Each task\n",
         tables,
         f"![Gymnasium curves]({name}.png)\n",
