@@ -134,18 +134,19 @@ def _random_phase(run: str, config: dict, warn) -> np.ndarray:
 
 
 def aggregate(seeds: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Steps all seeds with evaluations share, and the mean and std over those seeds at each."""
+    """Steps all seeds with evaluations share, and the mean and sample std (ddof 1; 0 for one seed) over those seeds
+    at each: every "±" of the pages is a sample standard deviation over seeds."""
     seeds = has_rows(seeds)
     if not seeds:
         return np.array([]), np.array([]), np.array([])
     common = sorted(set.intersection(*(set(s["steps"].tolist()) for s in seeds)))
     values = np.array([[s["returns"][list(s["steps"]).index(t)] for t in common] for s in seeds])
-    return np.array(common), values.mean(0), values.std(0)
+    return np.array(common), values.mean(0), values.std(0, ddof=1) if len(values) > 1 else np.zeros(len(common))
 
 
 def summary_table(groups) -> str:
     lines = [
-        "| env | agent | seeds | steps | final return (mean ± std) | best mean return |",
+        "| env | agent | seeds | steps | final return (mean ± sample std) | best mean return |",
         "|---|---|---|---|---|---|",
     ]
     for (env, agent), seeds in sorted(groups.items()):

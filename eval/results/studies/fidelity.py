@@ -1,7 +1,7 @@
 """Fidelity: the paper's and the authors' SSPG rerun under the authors' settings, beside our default
 (`bash benchmarks/run_fidelity.sh` runs them).
 
-Per variant (3 seeds): the deterministic evaluation return at the last step (mean ± std over seeds)
+Per variant (3 seeds): the deterministic evaluation return at the last step (mean ± sample std over seeds)
 and its best mean over evaluations; the paper's metric, the return of the last training episode
 (Table 1 of the paper); the policy's log-std at the end (mean over the batch and dimensions, and the
 fraction of dimensions at the upper bound 2), and the largest |mu| any update logged.
@@ -71,7 +71,7 @@ def table(root: str) -> str:
             str(steps[-1]),
             f"{mean[-1]:.1f} ± {std[-1]:.1f}",
             f"{mean.max():.1f}",
-            f"{last.mean():.1f} ± {last.std():.1f}",
+            f"{last.mean():.1f} ± {last.std(ddof=1) if len(last) > 1 else 0.0:.1f}",
             f"{np.mean(s['log_std']):.2f}" if s.get("log_std") else "-",
             f"{np.mean(s['at']):.0%}" if s.get("at") else "-",
             f"{np.max(s['mu']):.3g}" if s.get("mu") else "-",

@@ -22,7 +22,7 @@ BARS = {"gym:InvertedPendulum-v5": (900.0, 20_000), "dmc:cartpole-swingup": (700
 def bars_table(root: str) -> str:
     groups = load_groups(find_runs([root]))
     lines = [
-        "| env | agent | seeds | bar | first step at bar | best mean (step) | final mean ± std | met |",
+        "| env | agent | seeds | bar | first step at bar | best mean (step) | final mean ± sample std | met |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for (env, agent), seeds in sorted(groups.items()):
