@@ -72,6 +72,8 @@ def main(argv) -> int:
     directory = os.path.normpath(_DIR.value)
     if _CONCURRENT.value < 0 or _RETRIES.value < 0 or _GPUS.value < 0:
         return _fail("--max_concurrent, --max_retries and --gpus_per_cell must be >= 0.")
+    if _THREADS.value < 0:
+        return _fail(f"--threads={_THREADS.value}: torch threads a cell are >= 1, or 0 for each config's own.")
     from launch.sweeping import leftovers
     from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 

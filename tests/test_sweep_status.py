@@ -185,3 +185,19 @@ def test_a_sweep_skips_a_cell_in_a_precision_this_machine_lacks_in_one_line_and_
         "has them (or delete its folder to rerun it in the sweep's precision).",
     ]
     assert sorted(os.listdir(cell.workdir)) == before  # Its checkpoint is kept for a machine that has them.
+
+
+def test_negative_threads_are_one_line_before_ray_starts():
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = subprocess.run(
+        [sys.executable, "launch/sweep.py", "--sweep=sweeps/smoke.py", "--dir=/nonexistent/x", "--threads=-1"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 2 and done.stderr.strip().startswith("error: --threads=-1"), done.stderr
+    assert "\n" not in done.stderr.strip()

@@ -382,3 +382,28 @@ def test_an_absurd_or_repeated_evaluation_row_is_refused_naming_the_file(tmp_pat
     with pytest.raises(RunError, match=said) as caught:
         load_groups(find_runs([str(tmp_path)]))
     assert "eval.csv" in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_an_unwritable_out_is_refused_before_the_work(tmp_path, capsys):
+    import os
+
+    runs = _sweep(tmp_path / "runs")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    os.chmod(locked, 0o500)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("root ignores the folder's mode here")
+        assert table.main([str(runs), "--out", str(locked / "results")]) == 2
+    finally:
+        os.chmod(locked, 0o700)
+    said = capsys.readouterr().err.strip()
+    assert said.startswith("error: --out") and "not writable" in said and "\n" not in said
+
+
+def test_an_out_whose_folder_cannot_be_made_is_one_line(tmp_path, capsys):
+    runs = _sweep(tmp_path / "runs")
+    (tmp_path / "afile").write_text("")
+    assert table.main([str(runs), "--out", str(tmp_path / "afile" / "sub" / "results")]) == 2
+    said = capsys.readouterr().err.strip()
+    assert said.startswith("error: --out") and "cannot be made" in said and "\n" not in said
