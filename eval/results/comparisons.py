@@ -54,6 +54,21 @@ def floor(groups, env: str) -> float | None:
     return float(np.concatenate(episodes).mean()) if episodes else None
 
 
+def floors_said(groups, envs: list[str]) -> str:
+    """Each task's random-policy return with its standard error and episode count: the margins' origin, data
+    whose variation is stated rather than resampled (hundreds of episodes: far below any margin)."""
+    said = []
+    for env in envs:
+        found = [s["random"] for (e, _), seeds in groups.items() if e == env for s in seeds if len(s.get("random", ()))]
+        if not found:
+            said.append(f"{env.split(':')[-1]} none (no random-phase episodes: margins from zero)")
+            continue
+        x = np.concatenate(found)
+        se = x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else 0.0
+        said.append(f"{env.split(':')[-1]} {x.mean():.4g} (se {se:.2g}, {len(x)} episodes)")
+    return "The uniform-random policy's return, each margin's origin: " + "; ".join(said) + ".\n"
+
+
 def _interval(d: float, se: float, df: float, margin: float) -> Verdict:
     half = t_quantile(df) * se if se > 0 else 0.0
     return Verdict(d, d - half, d + half, margin, se, df)

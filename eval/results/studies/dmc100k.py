@@ -122,6 +122,7 @@ def build() -> Study:
         tables,
         f"![DMC-100k curves]({NAME}.png)\n",
         "## Every arm against sac\n",
+        cmp.floors_said(groups, sorted({e for e, _ in groups})),
         cmp.table(per_task),
         "Over the tasks (each difference as a share of the baseline's progress over the random policy):\n",
         cmp.table(overall, digits=3),

@@ -47,6 +47,7 @@ def build() -> Study:
         reading,
         status,
         "## sspg - sac\n",
+        cmp.floors_said(groups, envs),
         f"The claim over the six: **{claimed}** ({cmp.family(rows)}).\n",
         cmp.table(rows),
         *(

@@ -106,6 +106,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         f"![Gymnasium curves]({name}.png)\n",
         "## The paper's claim, at one temperature rule\n",
         claim,
+        cmp.floors_said(groups, envs),
         "Each task, each pair:\n",
         cmp.table(_outside([r for p in pairs for r in rows[p]])),
         "Over the paper's tasks (each task's difference as a share of the baseline's progress over the random policy, "
