@@ -117,7 +117,11 @@ def test_the_parity_sweep_is_gym100ks_protocol_with_one_change_an_arm(tmp_path):
         ("gym:Hopper-v5", "sac-torch-init"),
         ("gym:Walker2d-v5", "sac-no-warmup-updates"),  # The arm ahead on Hopper-v5, on a second task.
     ]
-    changed = {c.agent: {k: v for k, v in c.config["agent"].items() if v is not None and k != "name"} for c in cells}
+    pinned = theirs.overrides.agent.to_dict()  # The study's protocol, pinned in gym100k: not an arm's change.
+    changed = {
+        c.agent: {k: v for k, v in c.config["agent"].items() if v is not None and k != "name" and pinned.get(k) != v}
+        for c in cells
+    }
     assert changed == {  # One dict per arm: the Walker2d-v5 cell changes what its Hopper-v5 cell does.
         "sac-no-warmup-updates": {"min_replay": 10_000},
         "sac-half-entropy": {"target_entropy_scale": 0.5},
