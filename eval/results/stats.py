@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-REPS = 5000  # Bootstrap resamples of a table's intervals.
+REPS = 2000  # Bootstrap resamples of a table's mean and IQM intervals: descriptive, no verdict is read from them.
 BAND_REPS = 1000  # Of a curve's band at each step: its edges move by well under a line's width at this count.
 MIN_SEEDS = 2  # Fewer seeds on either side give a zero-width interval: no verdict is drawn from them.
 
