@@ -108,7 +108,7 @@ def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys, 
     assert plot.main([str(tmp_path), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = (tmp_path / "out" / "curves.md").read_text()
-    assert "| dmc:walker-walk | sspg | 2 | 3000 | 80.0 ± 10.0 | 80.0 |" in table
+    assert "| dmc:walker-walk | sspg | 2 | 3000 | 80.0 ± 14.1 | 80.0 |" in table  # Sample std of 70 and 90.
     assert "| dmc:walker-walk | sac | 1 | 3000 | 7.0 ± 0.0 | 7.0 |" in table
     assert "| gym:Hopper-v5 | sac | 1 | 3000 | 3.0 ± 0.0 | 3.0 |" in table
     assert sorted(labels) == ["sac (n=1 seeds)", "sac (n=1 seeds)", "sspg (n=2 seeds)"]  # The table's labels.
