@@ -133,6 +133,8 @@ def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_
     # Resumed: step 200's evaluation is done first, at step 200 (no row was written for the abandoned one).
     again = _cli(*cmd)
     assert again.returncode == 0, again.stdout + again.stderr
+    # The abandoned evaluation was never written, so nothing of the history is missing: no warning says so.
+    assert "was lost" not in again.stdout + again.stderr, again.stdout + again.stderr
     steps = [line.split(",")[0] for line in (workdir / "metrics" / "eval.csv").read_text().splitlines()[1:]]
     assert steps == ["200", "400"], steps
 

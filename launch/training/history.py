@@ -29,15 +29,22 @@ def saved_evaluations(seed_workdirs: list[str]) -> list[dict[str, Any]]:
     return rows
 
 
-def gaps(cfg: dict[str, Any], seed_workdirs: list[str], step: int, episode: int) -> list[str]:
+def gaps(
+    cfg: dict[str, Any], seed_workdirs: list[str], step: int, episode: int, next_eval: int | None = None
+) -> list[str]:
     """One line per metrics file whose saved rows end before the checkpoint's `step` (`episode`: the longest an
-    episode runs, in steps), naming the rows that are missing."""
+    episode runs, in steps), naming the rows that are missing.
+
+    `next_eval` is the checkpoint's next evaluation step: one still due at `step` (a stop interrupted it, and the
+    resumed run makes it first) was never written, so it is not missing.
+    """
     said = []
     every = cfg["eval_every"]
+    last_done = step if not next_eval else min(step, next_eval - 1)
     for where in seed_workdirs:
         path = os.path.join(where, "metrics", "eval.csv")
         have = {int(float(r["step"])) for r in _rows(path)}
-        due = [s for s in range(every, step + 1, every) if s not in have] if every else []
+        due = [s for s in range(every, last_done + 1, every) if s not in have] if every else []
         if due:
             which = f"step {due[0]}" if len(due) == 1 else f"steps {due[0]} to {due[-1]} ({len(due)} evaluations)"
             said.append(

@@ -231,7 +231,7 @@ class _Trainer:
         resume_step = step if run.resumed_from is not None else None
         if resume_step is not None and "csv" in self.cfg["loggers"]:  # History lost between runs is said.
             episode = (self.cfg["time_limit"] or 1000) * self.cfg["action_repeat"]
-            for line in history.gaps(self.cfg, run.seed_workdirs, step, episode):
+            for line in history.gaps(self.cfg, run.seed_workdirs, step, episode, self.state.schedule.next_eval):
                 self.progress.write(line)
         # The terminal shows the first seed's rows; every seed's go to its own files.
         self.logs = []
