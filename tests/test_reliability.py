@@ -4,6 +4,7 @@ import contextlib
 import json
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -264,6 +265,8 @@ def test_a_nan_stops_the_run_names_the_step_and_keeps_the_last_good_checkpoint(t
         train(config)
     # Updates start once replay holds 32 transitions (step 32): update 250 is at step 281.
     assert "critic_loss became nan at step 281" in str(info.value)
+    # README's promise, said where it matters: which checkpoint a resume starts from.
+    assert re.search(r"the last good one, \S*ckpt-250\.pt, is kept", str(info.value)), info.value
     latest = os.path.realpath(tmp_path / "run" / "checkpoints" / "latest")
     assert os.path.basename(latest) == "ckpt-250.pt"  # The last checkpoint (every 50 steps) before the NaN.
     state = checkpoints.load(latest)
@@ -288,6 +291,7 @@ def test_the_nan_error_is_one_line_from_the_command_line(tmp_path):
         "--config.agent.nan_at_update=100",
     )
     _one_line_error(done, "critic_loss became nan at step 131")
+    assert "there is no earlier checkpoint to keep" in done.stderr, done.stderr  # The first one is at step 200.
 
 
 # --- Metrics and config files that survive faults ------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 
 import environments
-from launch.training.guard import NonFiniteError
+from launch.training.guard import NonFiniteError, kept
 
 
 @contextlib.contextmanager
@@ -15,9 +15,7 @@ def at_the_door(role: str, step, saved):
     try:
         yield
     except environments.NonFiniteStep as error:
-        last = saved()
-        kept = f"the last good one, {last}, is kept" if last else "there is no earlier checkpoint to keep"
         raise NonFiniteError(
             f"the {role} environment: {error}, at training step {step()}. The run stops without a checkpoint of "
-            f"this state; {kept}. Check the task's reward and observation code."
+            f"this state; {kept(saved())}. Check the task's reward and observation code."
         ) from None

@@ -20,6 +20,11 @@ class NonFiniteError(RuntimeError):
     """A loss or weight became NaN or infinite."""
 
 
+def kept(checkpoint: str | None) -> str:
+    """What a stop leaves to resume from: the last checkpoint written (None: none yet)."""
+    return f"the last good one, {checkpoint}, is kept" if checkpoint else "there is no earlier checkpoint to keep"
+
+
 class FinitenessGuard:
     """Checks a learner's metrics and tensors; warns once on a loss past `DIVERGING`.
 
@@ -36,8 +41,10 @@ class FinitenessGuard:
         warn: Callable[[str], None] = print,
         seeds: Sequence[int] = (0,),
         read_every: int = 1,
+        saved: Callable[[], str | None] = lambda: None,
     ):
         self._tensors = tensors
+        self._saved = saved  # The last checkpoint written, named by the error.
         self._seeds = list(seeds)  # The group's: metrics are [K], seed seeds[k] at index k.
         self._warn = warn
         self._warned = False
@@ -95,8 +102,8 @@ class FinitenessGuard:
         if not math.isfinite(largest):
             i = next(i for i, v in enumerate(values.tolist()) if not math.isfinite(v))
             raise NonFiniteError(
-                f"{names[i]}{of_seed(i)} became {values[i].item()} at step {step}: training stopped, no checkpoint "
-                "of this state was written (lower the learning rates, or check the rewards)."
+                f"{names[i]}{of_seed(i)} became {values[i].item()} at step {step}: training stopped without a "
+                f"checkpoint of this state; {kept(self._saved())}. Lower the learning rates, or check the rewards."
             )
         if not self._warned:
             self._warned = True
@@ -115,8 +122,8 @@ class FinitenessGuard:
         if all(bool(t.isfinite().all()) for t in tensors):
             return  # A norm overflowed on large but finite weights.
         raise NonFiniteError(
-            f"the learner's weights hold NaN or infinite values at step {step}: training stopped, no checkpoint "
-            "of this state was written (lower the learning rates)."
+            f"the learner's weights hold NaN or infinite values at step {step}: training stopped without a "
+            f"checkpoint of this state; {kept(self._saved())}. Lower the learning rates."
         )
 
 

@@ -251,7 +251,11 @@ class _Trainer:
         # A GPU's metrics are read every GPU_GUARD_READ_EVERY updates (a read waits for the device).
         read_every = 1 if str(self.cfg["device"]) == "cpu" else GPU_GUARD_READ_EVERY
         self.guard = FinitenessGuard(
-            getattr(learner, "tensors", list), self.progress.write, self.cfg["seeds"], read_every=read_every
+            getattr(learner, "tensors", list),
+            self.progress.write,
+            self.cfg["seeds"],
+            read_every=read_every,
+            saved=lambda: self.checkpoint,
         )
         self.stop_signal: str | None = None
         # Each seed's latest evaluation row; a resumed run starts from what its eval.csv holds, so a
