@@ -25,6 +25,8 @@ tabled on the page.
 from ml_collections import config_dict
 
 FIXED_ALPHA = {"agent": {"tune_alpha": False, "alpha": 0.2}}  # The authors' temperature (main.py --alpha).
+# The paper's claim's six (its Figure 1); HalfCheetah-v5 is in its Table 1 only, outside the claim.
+PAPER_TASKS = ("gym:Ant-v5", "gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5", "gym:Walker2d-v5", "gym:Humanoid-v5")
 
 
 # The study's reading (eval/results/reading.py); its page says when it was declared relative to its cells.

@@ -33,19 +33,10 @@ READING = {
     ),
 }
 
-PAPER_TASKS = (
-    "gym:Ant-v5",
-    "gym:Hopper-v5",
-    "gym:Reacher-v5",
-    "gym:Swimmer-v5",
-    "gym:Walker2d-v5",
-    "gym:Humanoid-v5",
-)
-
 
 def get_config():
     sweep = gym100k.get_config()
-    sweep.envs = PAPER_TASKS
+    sweep.envs = gym100k.PAPER_TASKS
     sweep.agents = ("sspg", "sac")
     sweep.arms = {}
     sweep.seeds = (5, 6, 7, 8, 9)

@@ -3,7 +3,8 @@ over tasks, holds the true difference in at least 93% of simulated studies, with
 
 This is what chose Welch's t (and the delta method over tasks): the percentile bootstrap the pages used before
 covered about 88% here. Where it does not reach 93%, the verdicts page says so: a strongly skewed arm against a
-much tighter one (lognormal sigma 0.5 against a normal a quarter of its spread covers about 92%).
+much tighter one (lognormal sigma 0.5 against a normal a quarter of its spread covers about 92%). Both figures the
+pages quote are measured by the last two tests.
 """
 
 import numpy as np
@@ -71,3 +72,35 @@ def test_the_intervals_are_closed_form_so_no_resampling_seed_moves_them():
     first = mean_difference(a, b)
     np.random.seed(1)
     assert mean_difference(a, b) == first
+
+
+def test_the_percentile_bootstrap_the_pages_used_before_covers_about_88_percent():
+    """The figure the verdicts page quotes for the interval it replaced: 1000 resamples a study, as before."""
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(100, 20, (STUDIES, SEEDS)), rng.normal(90, 20, (STUDIES, SEEDS))
+    covered, chunk, reps = 0, 500, 1000
+    for k in range(0, STUDIES, chunk):
+        means = [
+            np.take_along_axis(
+                np.repeat(x[k : k + chunk, None, :], reps, 1), rng.integers(0, SEEDS, (chunk, reps, SEEDS)), 2
+            ).mean(2)
+            for x in (a, b)
+        ]
+        low, high = np.percentile(means[0] - means[1], [2.5, 97.5], axis=1)
+        covered += int(((low <= 10.0) & (10.0 <= high)).sum())
+    assert 0.85 <= covered / STUDIES <= 0.90, covered / STUDIES
+
+
+def test_a_skewed_arm_against_a_far_tighter_one_covers_about_92_percent_as_the_verdicts_page_says():
+    """The measured shortfall the page states: lognormal (sigma 0.5) against a normal a quarter of its spread."""
+    from scipy import stats
+
+    from eval.results.stats import welch_rows
+
+    rng = np.random.default_rng(0)
+    spread = 100 * np.sqrt(np.exp(0.25) - 1)
+    a, b = _lognormal(rng, 0.5, 100, (STUDIES, SEEDS)), rng.normal(100, spread / 4, (STUDIES, SEEDS))
+    d, se, df = welch_rows(a, b)
+    half = stats.t.ppf(0.975, df) * se
+    covered = float(np.mean((d - half <= 0.0) & (0.0 <= d + half)))
+    assert 0.90 <= covered < FLOOR, covered  # Short of the floor the other cases pass: said, not hidden.

@@ -37,15 +37,14 @@ def test_no_published_figure_enters_a_margin_or_the_aggregate_only_the_random_po
 def test_the_random_policys_return_is_read_from_the_episodes_before_start_steps(tmp_path):
     import json
 
-    from eval.results.training import random_returns
-
     for seed, returns in enumerate([(-40.0, -44.0, -5.0), (-42.0, -46.0, -4.0)]):
         run = fake_run(tmp_path, "gym:Reacher-v5", "sac", seed, [-5.0])
         config = json.loads((run / "config.json").read_text())
         (run / "config.json").write_text(json.dumps({**config, "start_steps": 100}))
         rows = "".join(f"{step},{i + 1},{r}\n" for i, (step, r) in enumerate(zip((50, 100, 150), returns)))
         (run / "metrics" / "train.csv").write_text("step,episode,episode_return\n" + rows)
-    assert random_returns(find_runs([str(tmp_path)])) == {"gym:Reacher-v5": pytest.approx(-43.0)}
+    groups = load_groups(find_runs([str(tmp_path)]))
+    assert cmp.floor(groups, "gym:Reacher-v5") == pytest.approx(-43.0)
 
 
 def _claim(groups, step=1000):

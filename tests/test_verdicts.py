@@ -216,3 +216,20 @@ def test_the_aggregate_weighs_tasks_equally_as_shares_of_the_baselines_progress(
     assert cmp.aggregable(groups, 1000, "sac", [*envs, "dmc:z-run"]) == envs
     assert cmp.aggregate_comparison(groups, 1000, "arm", "sac", [*envs, "dmc:z-run"]) is None
     assert math.isfinite(found.verdict.low) and found.verdict.low < found.verdict.difference < found.verdict.high
+
+
+def test_the_vectorised_welch_of_the_simulations_is_the_tables_welch_row_by_row():
+    from eval.results.stats import welch, welch_rows
+
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(0, 1, (4, 5)), rng.lognormal(0, 1, (4, 5))
+    b[1] = 2.0  # A baseline with no spread: only the arm's variance counts.
+    d, se, df = welch_rows(a, b)
+    for k in range(4):
+        assert (d[k], se[k], df[k]) == pytest.approx(welch(a[k], b[k]), rel=1e-12)
+    assert df[1] == pytest.approx(4.0)  # Welch's df falls to the arm's own n - 1.
+    assert welch(np.ones(3), np.ones(3))[2] == math.inf  # No spread at all: the normal's quantile.
+    hand = (a[0].var(ddof=1) / 5 + b[0].var(ddof=1) / 5) ** 2 / (
+        (a[0].var(ddof=1) / 5) ** 2 / 4 + (b[0].var(ddof=1) / 5) ** 2 / 4
+    )
+    assert df[0] == pytest.approx(hand)

@@ -103,11 +103,11 @@ def section(root: str, sweep_file: str, reading: Declared, cells: list[Cell]) ->
         )
     else:
         lines.append(f"{when}, before any of its cells had landed.")
-    after = [c for c in done if _ran_after(root, reading.commit, c)]
-    unknown = [c for c in done if _ran_after(root, reading.commit, c) is None]
+    ran = [_ran_after(root, reading.commit, c) for c in done]  # A git call a commit: once a cell.
+    after, unknown = ran.count(True), ran.count(None)
     lines.append(
-        f"Of the {len(done)} finished cells, {len(after)} ran from code that had that commit"
-        + (f"; {len(unknown)} ran before cells recorded their commit" if unknown else "")
+        f"Of the {len(done)} finished cells, {after} ran from code that had that commit"
+        + (f"; {unknown} ran before cells recorded their commit" if unknown else "")
         + ".\n"
     )
     return "\n".join(lines) + "\n"

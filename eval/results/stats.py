@@ -69,8 +69,25 @@ def _satterthwaite(parts: list[tuple[float, int]]) -> float:
 def welch(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     """`mean(a) - mean(b)`, its standard error and Welch's degrees of freedom (a `b` of one value is a fixed
     point: a one-sample t)."""
-    (ma, va, na), (mb, vb, nb) = _moments(a), _moments(b)
-    return ma - mb, float(np.sqrt(va + vb)), _satterthwaite([(va, na), (vb, nb)])
+    d, se, df = welch_rows(np.asarray(a, float)[None], np.asarray(b, float)[None])
+    return float(d[0]), float(se[0]), float(df[0])
+
+
+def welch_rows(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`welch` for each row of `[rows, n]` arrays at once (a simulation's studies): differences, standard errors
+    and degrees of freedom, each `[rows]`."""
+    (ma, va, na), (mb, vb, nb) = _row_moments(a), _row_moments(b)
+    total = va + vb
+    tail = sum(v * v / (n - 1) for v, n in ((va, na), (vb, nb)) if n > 1)
+    df = np.divide(total * total, tail, out=np.full(total.shape, np.inf), where=tail > 0)
+    return ma - mb, np.sqrt(total), df
+
+
+def _row_moments(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Each row's mean and variance of the mean (0 for one value), and the count."""
+    n = x.shape[-1]
+    v = x.var(-1, ddof=1) / n if n > 1 else np.zeros(x.shape[:-1])
+    return x.mean(-1), v, n
 
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:

@@ -62,18 +62,6 @@ def last_training_returns(runs: list[str], step: int, label) -> dict[str, dict[s
     return {env: {arm: np.asarray(v) for arm, v in arms.items()} for env, arms in out.items()}
 
 
-def random_returns(runs: list[str]) -> dict[str, float]:
-    """`{env: mean return}` of the uniform-random policy: every training episode that ends by its run's
-    `start_steps`, when actions are drawn uniformly from the action space, pooled over the task's runs."""
-    pooled: dict[str, list[float]] = {}
-    for run in runs:
-        config, rows = episodes(run)
-        if config and config.get("start_steps"):
-            ends = [r for r in rows if int(float(r["step"])) <= config["start_steps"]]
-            pooled.setdefault(config["env"], []).extend(float(r["episode_return"]) for r in ends)
-    return {env: float(np.mean(v)) for env, v in pooled.items() if v}
-
-
 def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | None, arms: list[str]) -> str:
     """Our last training episodes (mean ± sample std over seeds, ddof 1, and how many) beside the paper's table."""
     head = ["task", *([f"{paper.agent} ({paper.spread})"] if paper else []), *arms]
@@ -95,12 +83,12 @@ def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | 
 
 
 def training_comparisons(
-    runs: list[str], step: int, every: int, label, arms: tuple[str, ...], baseline: str
+    runs: list[str], step: int, every: int, label, arms: tuple[str, ...], baseline: str, floors: dict[str, float | None]
 ) -> list[Comparison]:
     """Each arm's last-training-episode return minus `baseline`'s per task at `step`, by the margin rule, with the
-    same metric `LOOKBACK` evaluation intervals (`every`) earlier as its steadiness."""
+    same metric `LOOKBACK` evaluation intervals (`every`) earlier as its steadiness. `floors`: each task's
+    random-policy return (`comparisons.floor`), the margins' origin as on the evaluations' tables."""
     now = last_training_returns(runs, step, label)
-    floors = random_returns(runs)
     earlier = {s: last_training_returns(runs, s, label) for s in range(step - LOOKBACK * every, step, every) if s > 0}
     rows = []
     for env in sorted(now):

@@ -29,6 +29,8 @@ import dataclasses
 
 import numpy as np
 
+from eval.results.stats import welch_rows
+
 MARGIN = 0.10  # Of the baseline's progress over random at the budget: "comparable" allows at most this much worse.
 WORDS = ("ahead", "comparable", "undecided", "behind")  # The rule's words, in the order tables count them.
 CLAIMS = ("holds", "fails", "not shown")
@@ -143,9 +145,7 @@ def operating(
         for mean, sd, floor in baselines:
             a = rng.normal(mean - shift * margin_of(mean, floor), sd, (simulations, seeds))
             b = rng.normal(mean, sd, (simulations, seeds))
-            va, vb = a.var(1, ddof=1) / seeds, b.var(1, ddof=1) / seeds
-            d, se = a.mean(1) - b.mean(1), np.sqrt(va + vb)
-            df = (va + vb) ** 2 / (va**2 / (seeds - 1) + vb**2 / (seeds - 1))
+            d, se, df = welch_rows(a, b)
             margin = MARGIN * np.maximum(b.mean(1) - floor, 0.0) + 1e-12
             lows.append(d - stats.t.ppf(1 - ALPHA, df) * se + margin)  # > 0: comparable or ahead.
             p.append(stats.t.cdf((d + margin) / se, df))

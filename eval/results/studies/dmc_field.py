@@ -40,7 +40,7 @@ def build() -> Study:
     rows = [r for env in envs if (r := cmp.comparison(groups, env, "sspg", "sac", STEP))]
     kept = cmp.aggregable(groups, STEP, "sac", [r.env for r in rows])
     overall = cmp.aggregate_comparison(groups, STEP, "sspg", "sac", kept) if len(kept) >= 2 else None
-    claimed = cmp.claim(rows, 6)
+    claimed = cmp.claim(rows, len({c.env for c in cells}))  # Over every task the sweep declares.
     body = [
         "## Protocol\n",
         PROTOCOL,

@@ -22,6 +22,7 @@ from eval.results.reference import load_reference
 from eval.results.stats import MIN_SEEDS, at
 from eval.results.tables import results
 from eval.results.training import last_training_returns, training_comparisons, training_table
+from sweeps.gym100k import PAPER_TASKS
 
 REFERENCE = "eval/results/references/gym.json"
 BASELINE = "sac"  # The per-task tables' baseline.
@@ -29,7 +30,6 @@ BASELINE = "sac"  # The per-task tables' baseline.
 PAIRS = {"the paper's pair": ("sspg-fixed", "sac-fixed"), "our defaults' pair": ("sspg", "sac")}
 CROSSING = (("sspg-fixed", "sac"),)  # Crosses temperature rules: shown, labelled, in no claim.
 TEMPERATURE = (("sac-fixed", "sac"), ("sspg-fixed", "sspg"))  # The temperature alone, on each algorithm.
-PAPER_TASKS = ("gym:Ant-v5", "gym:Hopper-v5", "gym:Reacher-v5", "gym:Swimmer-v5", "gym:Walker2d-v5", "gym:Humanoid-v5")
 EVERY = 10_000
 
 PROTOCOL = """\
@@ -88,7 +88,10 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
     overall = {p: r for p in pairs if (r := _aggregate(groups, step, p))}
     runs = find_runs([directory])
     returns = last_training_returns(runs, step, agent_label)
-    training = [r for arm, base in pairs for r in training_comparisons(runs, step, EVERY, agent_label, (arm,), base)]
+    floors = {env: cmp.floor(groups, env) for env in envs}
+    training = [
+        r for arm, base in pairs for r in training_comparisons(runs, step, EVERY, agent_label, (arm,), base, floors)
+    ]
     machines = machines_table([c.workdir for c in cells])
     finished = frozenset(key for key, seeds in groups.items() if len(at(seeds, step)))
     claim = claim_table(groups, step, rows, overall, finished, pairs)
