@@ -38,8 +38,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from launch.loggers.csv import CSVLogger, read_rows  # noqa: E402
-from launch.sweeping.grid import CELL_FILE  # noqa: E402
 from launch.sweeping.machine import machine  # noqa: E402
+from launch.sweeping.records import CELL_FILE  # noqa: E402
 
 ARM = "sb3-sac"
 DONE = "done"  # A seed that reached its budget.

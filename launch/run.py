@@ -44,7 +44,7 @@ def main(argv):
 
 def _show() -> int:
     """Prints every field of the resolved config with its value and origin (`launch/training/show.py`)."""
-    from launch.sweeping.grid import load_python_file
+    from launch.sweeping.sweep_file import load_python_file
     from launch.training.resolve import ConfigError
     from launch.training.show import describe
 

@@ -65,7 +65,7 @@ def main(argv) -> int:
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)
-    from launch.sweeping import grid
+    from launch.sweeping import checks, grid, records, sweep_file
 
     # As given: a relative --dir stays relative in every cell's config.json, so logs committed from a
     # checkout name no machine's path; the cells run from this process's working directory.
@@ -81,17 +81,17 @@ def main(argv) -> int:
     if _STATUS.value:
         return _status(directory)
     try:
-        grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
+        sweep_file.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
         cells = grid.expand(_SWEEP.value, directory)
-        grid.check_devices(cells, _GPUS.value)
-        grid.claim(directory, _SWEEP.value)
+        checks.check_devices(cells, _GPUS.value)
+        records.claim(directory, _SWEEP.value)
         # One driver per --dir: a second one would start every cell again beside the first's.
         lock = WorkdirLock(
             directory, name=SWEEP_LOCK, holder="another sweep driver", fix="or choose another --dir"
         ).acquire()
-        grid.check_existing(cells)
-        grid.set_aside_bad_records(cells, warn=lambda line: print(line, flush=True))
-    except (grid.SweepError, WorkdirLocked) as error:
+        checks.check_existing(cells)
+        records.set_aside_bad_records(cells, warn=lambda line: print(line, flush=True))
+    except (sweep_file.SweepError, WorkdirLocked) as error:
         return _fail(str(error))
     except OSError as error:
         return _fail(f"--dir {directory} cannot be written ({error.strerror or error}): choose another --dir.")
@@ -102,12 +102,12 @@ def main(argv) -> int:
 
 
 def _status(directory: str) -> int:
-    from launch.sweeping import grid, progress
+    from launch.sweeping import grid, progress, sweep_file
 
     try:
-        grid.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
+        sweep_file.refuse_duplicate_keys(config_flags.get_config_filename(flags.FLAGS["sweep"]), "sweep file")
         cells = grid.expand(_SWEEP.value, directory, check=False)  # Read here, whether or not it runs here.
-    except grid.SweepError as error:
+    except sweep_file.SweepError as error:
         return _fail(str(error))
     for line in progress.report(cells):
         print(line)
@@ -115,12 +115,12 @@ def _status(directory: str) -> int:
 
 
 def _sweep(cells, directory: str, lock=None) -> int:
-    from launch.sweeping import grid
+    from launch.sweeping import checks, records
 
-    todo = [c for c in cells if grid.finished(c) is None]
+    todo = [c for c in cells if records.finished(c) is None]
     print(f"{len(cells)} cells in {directory}: {len(cells) - len(todo)} finished, {len(todo)} to run.", flush=True)
     for cell in list(todo):  # A partial cell in a precision this machine lacks waits for a machine that has it.
-        if not grid.precision_had_here(cell):
+        if not checks.precision_had_here(cell):
             print(
                 f"skipped {cell.name}: it began in {cell.config['precision']}, which this machine has no matmuls "
                 "for; it resumes on one that has them (or delete its folder to rerun it in the sweep's precision).",
@@ -129,7 +129,7 @@ def _sweep(cells, directory: str, lock=None) -> int:
             todo.remove(cell)
     if not todo:
         return 0
-    for note in grid.time_limit_notes(todo):
+    for note in checks.time_limit_notes(todo):
         print(note, flush=True)
     for cell in todo:
         cell.config["threads"] = _THREADS.value or cell.config["threads"] or 1  # torch's default: every core.

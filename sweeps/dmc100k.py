@@ -15,7 +15,7 @@ two at a time.
 Precision. The first 19 cells (every arm's but `sac-fixed`'s, and `sac-fixed` on finger-spin)
 ran in bfloat16 on a Xeon with AMX; every later cell, and every cell still to run, pins
 float32, the one precision every CPU and GPU has, so the table can grow on whatever machine a
-session gets. A cell keeps the precision it began in (`launch.sweeping.grid.saved_precision`):
+session gets. A cell keeps the precision it began in (`launch.sweeping.records.saved_precision`):
 the finished bfloat16 cells are reused as they ran, and tables say which precision each row ran
 in. The precision controls, on cartpole-swingup only (`exclude`): `sac-float32` is `sac` again in
 float32 with the compiled update, so against the bfloat16 `sac` cell (eager: it ran before the

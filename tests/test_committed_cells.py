@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from launch.sweeping import grid
+from launch.sweeping import grid, records, sweep_file
 from launch.training.resolve import first_difference, resolve_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -14,15 +14,15 @@ RESULTS = os.path.join(ROOT, "benchmarks", "results")
 STUDIES = sorted(
     name
     for name in os.listdir(RESULTS)
-    if os.path.exists(os.path.join(RESULTS, name, grid.SWEEP_FILE)) and os.path.exists(f"{ROOT}/sweeps/{name}.py")
+    if os.path.exists(os.path.join(RESULTS, name, records.SWEEP_FILE)) and os.path.exists(f"{ROOT}/sweeps/{name}.py")
 )
 
 
 @pytest.mark.parametrize("name", STUDIES)
 def test_each_committed_cell_is_what_its_sweep_file_resolves_to_today(name):
-    sweep = grid.load_python_file(f"sweeps/{name}.py").get_config()
-    with open(os.path.join(RESULTS, name, grid.SWEEP_FILE)) as f:
-        assert json.load(f) == grid.identity(sweep), f"{name}: sweep.json is not the sweep file's identity"
+    sweep = sweep_file.load_python_file(f"sweeps/{name}.py").get_config()
+    with open(os.path.join(RESULTS, name, records.SWEEP_FILE)) as f:
+        assert json.load(f) == records.identity(sweep), f"{name}: sweep.json is not the sweep file's identity"
     cells = grid.expand(sweep, os.path.join("benchmarks", "results", name), check=False)
     compared = 0
     for cell in cells:
@@ -48,7 +48,7 @@ def test_the_old_protocol_is_pinned_and_the_new_default_waits_for_the_random_pha
     paper = resolve_config(base.make(env="dmc:walker-walk", name="t", variant="paper"))
     official = resolve_config(base.make(env="dmc:walker-walk", name="t", variant="official"))
     assert paper["agent"]["min_replay"] == official["agent"]["min_replay"] == 257  # Algorithm 1.
-    gym100k = grid.load_python_file("sweeps/gym100k.py").get_config()
+    gym100k = sweep_file.load_python_file("sweeps/gym100k.py").get_config()
     assert gym100k.overrides.agent.min_replay == 256
 
 
@@ -58,7 +58,7 @@ _NAMING = ("seed", "seeds", "workdir", "name", "variant", "threads")
 
 def test_the_field_study_sac_is_the_parity_studys_no_warmup_arm_field_for_field_but_its_seeds():
     """The new study's `sac` replicates `sac-no-warmup-updates` on other seeds: every training field the same."""
-    sweep = grid.load_python_file("sweeps/gym100k_field.py").get_config()
+    sweep = sweep_file.load_python_file("sweeps/gym100k_field.py").get_config()
     cells = grid.expand(sweep, os.path.join("benchmarks", "results", "gym100k_field"), check=False)
     for env in ("gym:Hopper-v5", "gym:Walker2d-v5"):
         ours = next(c for c in cells if c.env == env and c.agent == "sac")

@@ -17,7 +17,7 @@ import torch
 from agents import precision
 from agents.replay import ReplayBuffer
 from benchmarks import timing
-from launch.sweeping import grid
+from launch.sweeping import checks, grid, sweep_file
 from launch.training import checkpoints
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError, resolve_config
@@ -117,10 +117,10 @@ def _cell(device: str) -> grid.Cell:
 )
 def test_a_sweeps_device_and_its_gpu_request_must_agree(device, gpus, fragment):
     if fragment is None:
-        grid.check_devices([_cell(device)], gpus)
+        checks.check_devices([_cell(device)], gpus)
         return
-    with pytest.raises(grid.SweepError) as caught:
-        grid.check_devices([_cell("cuda" if gpus else "cpu"), _cell(device)], gpus)  # The second cell is refused.
+    with pytest.raises(sweep_file.SweepError) as caught:
+        checks.check_devices([_cell("cuda" if gpus else "cpu"), _cell(device)], gpus)  # The second cell is refused.
     assert fragment in str(caught.value) and "\n" not in str(caught.value)
 
 

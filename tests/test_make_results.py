@@ -49,9 +49,9 @@ def test_the_learner_table_reads_the_last_episode_before_the_budget_and_names_ne
 
 
 def test_the_status_line_counts_finished_cells_by_the_precision_they_ran_in(tmp_path):
-    from launch.sweeping import grid
+    from launch.sweeping import grid, sweep_file
 
-    sweep = grid.load_python_file("sweeps/smoke.py", "sweep file").get_config()  # 2 tasks x 2 agents x 2 seeds.
+    sweep = sweep_file.load_python_file("sweeps/smoke.py", "sweep file").get_config()  # 2 tasks x 2 agents x 2 seeds.
     cells = grid.expand(sweep, str(tmp_path / "out"), check=False)
     for cell, precision in zip(cells, ["bfloat16", "float32", "float32"]):
         workdir = pathlib.Path(cell.workdir)
@@ -103,14 +103,14 @@ def test_every_committed_campaign_folder_is_claimed_by_its_sweep_file():
     must be there and be its sweep file's (a folder of cells without one is refused at the door)."""
     import runpy
 
-    from launch.sweeping import grid
+    from launch.sweeping import records
 
     checked = 0
     for sweep_file, folder in _sweep_files_and_their_folders():
         if not folder.is_dir():
             continue  # Not started: the first run makes it.
-        assert (folder / grid.SWEEP_FILE).is_file(), f"{folder} holds cells but no {grid.SWEEP_FILE}"
-        grid.claim(str(folder), runpy.run_path(str(sweep_file))["get_config"]())  # Raises if not this sweep's.
+        assert (folder / records.SWEEP_FILE).is_file(), f"{folder} holds cells but no {records.SWEEP_FILE}"
+        records.claim(str(folder), runpy.run_path(str(sweep_file))["get_config"]())  # Raises if not this sweep's.
         checked += 1
     assert checked >= 3  # dmc100k, dmc100k_official and gym100k are committed.
 

@@ -87,7 +87,7 @@ def test_a_set_precision_must_match_the_resumed_run(tmp_path, monkeypatch):
 
 def test_a_sweep_asking_for_bfloat16_where_there_is_none_is_refused_at_the_door(tmp_path, monkeypatch):
     """A protocol that pins bfloat16 (`sweeps/dmc100k.py`) cannot be run here, and says so before any cell."""
-    from launch.sweeping import grid
+    from launch.sweeping import grid, sweep_file
 
     _supported(monkeypatch, False)
     sweep = {
@@ -97,7 +97,9 @@ def test_a_sweep_asking_for_bfloat16_where_there_is_none_is_refused_at_the_door(
         "seeds": [0],
         "overrides": {"precision": "bfloat16"},
     }
-    with pytest.raises(grid.SweepError, match="cell dmc:cartpole-swingup sspg: precision='bfloat16' but this cpu"):
+    with pytest.raises(
+        sweep_file.SweepError, match="cell dmc:cartpole-swingup sspg: precision='bfloat16' but this cpu"
+    ):
         grid.expand(sweep, str(tmp_path / "out"))
     assert not (tmp_path / "out").exists()
 

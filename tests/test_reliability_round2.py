@@ -365,7 +365,8 @@ def test_dmc_reset_is_checked_too(monkeypatch):
     ["none", "record", "record steps short", "group config", "seed config", "seed eval.csv", "eval rows short"],
 )
 def test_a_cell_is_finished_only_when_its_record_config_and_evaluations_agree(tmp_path, damage):
-    from launch.sweeping.grid import Cell, finished
+    from launch.sweeping.grid import Cell
+    from launch.sweeping.records import finished
 
     cell = Cell("dmc:walker-walk", "sspg", (0, 1), str(tmp_path / "cell"), {"num_steps": 2000})
     (tmp_path / "cell").mkdir()

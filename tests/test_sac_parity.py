@@ -15,7 +15,7 @@ from agents.replay import ReplayBuffer
 from agents.sac.config import SACConfig
 from agents.sac.learner import SACLearner
 from eval.plot import find_runs, load_groups
-from launch.sweeping import grid
+from launch.sweeping import grid, sweep_file
 
 
 def test_the_default_initialisation_is_xavier_with_zero_biases_as_before():
@@ -94,7 +94,7 @@ def test_exclude_leaves_pairs_out_of_the_grid(tmp_path):
     ],
 )
 def test_a_bad_exclude_is_one_line(tmp_path, exclude, message):
-    with pytest.raises(grid.SweepError, match=message):
+    with pytest.raises(sweep_file.SweepError, match=message):
         grid.expand({**SWEEP, "exclude": exclude}, str(tmp_path), check=False)
 
 
@@ -106,8 +106,8 @@ def test_narrowing_envs_on_the_command_line_keeps_the_files_exclude_valid(tmp_pa
 
 
 def test_the_parity_sweep_is_gym100ks_protocol_with_one_change_an_arm(tmp_path):
-    ours = grid.load_python_file("sweeps/sac_parity.py", "sweep file").get_config()
-    theirs = grid.load_python_file("sweeps/gym100k.py", "sweep file").get_config()
+    ours = sweep_file.load_python_file("sweeps/sac_parity.py", "sweep file").get_config()
+    theirs = sweep_file.load_python_file("sweeps/gym100k.py", "sweep file").get_config()
     assert ours.overrides.to_dict() == theirs.overrides.to_dict() and ours.base == theirs.base
     cells = grid.expand(ours, str(tmp_path), check=False)
     assert sorted((c.env, c.agent) for c in cells) == [

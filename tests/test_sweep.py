@@ -272,13 +272,13 @@ def test_a_cell_failing_on_a_user_error_is_reported_once_and_the_others_complete
     # The directory is the sweep's: claim it as this sweep would, before blocking one cell.
     from ml_collections import config_dict
 
-    from launch.sweeping import grid
+    from launch.sweeping import records
 
     spec = config_dict.ConfigDict(
         {"base": "configs/smoke.py", "overrides": {"num_steps": 200, "checkpoint_every": 100}}
     )
     with open(os.path.join(directory, "sweep.json"), "w") as f:
-        json.dump(grid.identity(spec), f)
+        json.dump(records.identity(spec), f)
     done = _sweep(f"--sweep={sweep}", f"--dir={directory}", "--max_retries=1")
     assert done.returncode == 1, done.stdout + done.stderr
     assert "failed dmc:cartpole-swingup sspg seed 1: " in done.stdout and "retries" not in done.stdout
@@ -449,11 +449,11 @@ def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun
     ],
 )
 def test_a_time_limit_shorter_than_a_tasks_own_is_said_per_task(env, time_limit, action_repeat, note):
-    from launch.sweeping import grid
+    from launch.sweeping import checks, grid
 
     config = {"time_limit": time_limit, "action_repeat": action_repeat}
     cells = [grid.Cell(env, arm, (0,), "unused", config) for arm in ("sspg", "sac")]
-    notes = grid.time_limit_notes(cells)
+    notes = checks.time_limit_notes(cells)
     assert notes == [] if note is None else (len(notes) == 1 and note in notes[0]), notes
 
 

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from launch.sweeping import grid, progress
+from launch.sweeping import grid, progress, sweep_file
 from launch.training.workdir_lock import WorkdirLock
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -15,7 +15,7 @@ NOW = 1_000_000.0
 
 
 def _cells(directory):
-    sweep = grid.load_python_file(os.path.join(ROOT, "sweeps", "smoke.py"), "sweep file").get_config()
+    sweep = sweep_file.load_python_file(os.path.join(ROOT, "sweeps", "smoke.py"), "sweep file").get_config()
     sweep.envs, sweep.agents, sweep.seeds = ("dmc:cartpole-swingup",), ("sspg",), (0,)
     return grid.expand(sweep, str(directory), check=False)  # One cell of 300 steps.
 

@@ -12,8 +12,10 @@ import dataclasses
 import json
 import os
 
-from launch.sweeping.grid import CELL_FILE, Cell, expand, finished, load_python_file, saved_precision
+from launch.sweeping.grid import Cell, expand
 from launch.sweeping.machine import NOT_RECORDED
+from launch.sweeping.records import CELL_FILE, finished, saved_precision
+from launch.sweeping.sweep_file import load_python_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # eval/results/ -> the project.
 RESULTS = os.path.join(ROOT, "benchmarks", "results")

@@ -15,8 +15,9 @@ import os
 import re
 import subprocess
 
-from launch.sweeping.grid import CELL_FILE, Cell
+from launch.sweeping.grid import Cell
 from launch.sweeping.machine import NOT_RECORDED
+from launch.sweeping.records import CELL_FILE
 
 FIELDS = ("metric", "budget", "margin", "normalisers", "aggregate", "claim")
 _STARTED = re.compile(r"^--- cell started at .*?commit ([0-9a-f]{7,40}|not recorded)", re.MULTILINE)
@@ -117,7 +118,7 @@ def study_reading(name: str, step: int, cells: list[Cell]) -> str:
     """The page section of `sweeps/<name>.py`'s declared reading, checked against the code's margin at `step`."""
     from eval.results.page import ROOT
     from eval.results.verdicts import MARGIN
-    from launch.sweeping.grid import load_python_file
+    from launch.sweeping.sweep_file import load_python_file
 
     sweep_file = f"sweeps/{name}.py"
     module = load_python_file(sweep_file, "sweep file", sweep_file)

@@ -12,8 +12,9 @@ import sys
 import time
 from typing import Any
 
-from launch.sweeping.grid import CELL_FILE, ROOT
 from launch.sweeping.machine import code_commit, machine
+from launch.sweeping.records import CELL_FILE
+from launch.sweeping.sweep_file import ROOT
 
 
 def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:

@@ -12,7 +12,7 @@ import os
 import time
 
 from launch.loggers import read_rows
-from launch.sweeping import grid
+from launch.sweeping import checks, grid, records
 from launch.training import checkpoints
 
 RATE_WINDOW = 600.0  # Seconds of the run's clock a rate is read over: several episodes, a recent pace.
@@ -21,7 +21,7 @@ RATE_WINDOW = 600.0  # Seconds of the run's clock a rate is read over: several e
 def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
     """`(state, line)`: the state is "finished", "partial" or "not started"; the line says it for `cell`."""
     now = time.time() if now is None else now
-    record = grid.finished(cell)
+    record = records.finished(cell)
     if record is not None:
         seconds = _run_seconds(record)
         cost = f" in {_ago(seconds)}" if seconds is not None else ""  # Short cells in s or min, not "0.0 h".
@@ -43,7 +43,7 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
         parts.append(f"a rerun resumes it from its checkpoint at step {checkpoints.step_of(saved[-1])}")
     else:
         parts.append("no checkpoint yet: a rerun starts it again")
-    if not grid.precision_had_here(cell):
+    if not checks.precision_had_here(cell):
         parts.append(f"it began in {cell.config['precision']}, which this machine cannot run")
     return "partial", f"{cell.name}: {'; '.join(parts)}."
 
@@ -70,7 +70,7 @@ def _last_training_row(cell: grid.Cell) -> tuple[int, float, float | None] | Non
     """The first seed's last training step, when its train.csv was written and its rate in steps per second
     over the last `RATE_WINDOW` of the run's clock (None without two rows that far apart), or None before its
     first episode."""
-    path = os.path.join(grid.seed_workdirs(cell)[0], "metrics", "train.csv")
+    path = os.path.join(records.seed_workdirs(cell)[0], "metrics", "train.csv")
     if not os.path.exists(path):
         return None
     rows = read_rows(path)[1]

@@ -199,7 +199,7 @@ def design(groups, step: int, baseline: str) -> list[tuple[float, float, float]]
 
 def study_pairs(name: str) -> list[tuple[str, str]]:
     """The pairs of `PAIRS` whose two arms are both in `sweeps/<name>.py`'s agents."""
-    from launch.sweeping.grid import load_python_file
+    from launch.sweeping.sweep_file import load_python_file
 
     agents = set(load_python_file(f"sweeps/{name}.py", "sweep file").get_config().agents)
     return [p for p in PAIRS.values() if set(p) <= agents]
