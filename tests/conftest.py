@@ -13,19 +13,27 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import pytest  # noqa: E402
 
-# The slow tier: tests that took more than `SLOW_SECONDS` in the full suite here (tests/slow.txt, written from
-# `python -m pytest -q --durations=0` by `python tests/slow_tier.py`) and every test that starts Ray.
-SLOW_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slow.txt")
+# The slow tier is marked where each test is defined (`@pytest.mark.slow`, or a file's `pytestmark`): every test
+# that starts a local Ray, and every test over `tests/slow_tier.py`'s SLOW_SECONDS in a full run here, which
+# `tests/test_slow_tier.py` checks against the durations recorded in `tests/durations.txt`.
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: more than a few seconds here (tests/slow.txt) or starts Ray")
+    config.addinivalue_line(
+        "markers", "slow: over SLOW_SECONDS in a full run here (tests/durations.txt), or starts Ray"
+    )
 
 
-def pytest_collection_modifyitems(config, items):
-    with open(SLOW_FILE) if os.path.exists(SLOW_FILE) else open(os.devnull) as f:
-        slow = {line.strip() for line in f if line.strip() and not line.startswith("#")}
-    for item in items:
-        group = item.get_closest_marker("xdist_group")
-        if item.nodeid in slow or (group is not None and "ray" in group.args):
-            item.add_marker(pytest.mark.slow)
+@pytest.fixture(scope="module")
+def smoke_ckpt(tmp_path_factory):
+    """A finished 100-step smoke run with its checkpoint: its workdir (one a test module)."""
+    from configs import smoke
+    from launch.training.train import train
+
+    config = smoke.get_config()
+    config.num_steps = 100
+    config.eval_every = 100
+    config.checkpoint_every = 100
+    config.progress = False
+    config.workdir = str(tmp_path_factory.mktemp("ckpt") / "run")
+    return train(config)["workdir"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -173,3 +174,27 @@ def sweep_in_process(*args: str) -> int:
         return sweep.main(["sweep.py"])
     finally:
         flags.FLAGS.unparse_flags()
+
+
+@contextlib.contextmanager
+def small_tmpfs(path: str, options: str):
+    """A small tmpfs at `path` (root with mount rights only; the test is skipped otherwise)."""
+    import subprocess
+
+    import pytest
+
+    os.makedirs(path, exist_ok=True)
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", path]).returncode:
+        pytest.skip("needs root and mount to make a small tmpfs")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", path])
+
+
+def checkpointed_run(tmp_path, steps: int = 400) -> pathlib.Path:
+    """A smoke run of `steps` steps with a checkpoint and an evaluation every 200, in `tmp_path/run`."""
+    from launch.training.train import train
+
+    train(smoke_config(tmp_path, num_steps=steps, checkpoint_every=200, eval_every=200))
+    return tmp_path / "run"

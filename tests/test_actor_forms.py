@@ -61,6 +61,7 @@ def test_reparameterized_form_is_eq_14():
     torch.testing.assert_close(losses.actor_q_term(q, pi, "reparameterized"), q.mean(-2))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize(
     "variant,overrides",
     [("official", {}), ("official", {"agent.actor_gradient": "likelihood_ratio", "agent.num_action_samples": 2})],

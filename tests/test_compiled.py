@@ -52,6 +52,7 @@ def _update(learner, batch: Batch) -> dict[str, torch.Tensor]:
     return metrics
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("name", list(LEARNERS))
 def test_the_compiled_update_tracks_the_eager_one_over_300_updates(name):
     """Same batches, same noise: the compiled update learns what the eager one learns.
@@ -88,6 +89,7 @@ def test_the_compiled_update_tracks_the_eager_one_over_300_updates(name):
             assert (w_compiled - w_eager).norm() < 0.05 * moved, ((w_compiled - w_eager).norm() / moved).item()
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("name", ["sspg", "td3"])
 def test_a_compiled_learner_resumed_from_its_state_continues_exactly(name):
     """A learner restored from another's `state_dict` mid-training takes the same updates, bit for bit.
@@ -131,6 +133,7 @@ def test_an_update_that_cannot_be_compiled_trains_on_eagerly_with_one_warning(ca
     assert "--config.compile=False" in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_every_learner_of_a_process_gets_its_own_compiled_graph():
     """More learners than the compiler keeps graphs for one function (8): none falls back to eager."""
     learners = [_learner("sac", True, seeds=(s, s + 1)) for s in range(9)]

@@ -164,6 +164,7 @@ def test_a_timing_waits_for_the_gpu_before_and_after(monkeypatch):
     assert waited == ["run"]
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_the_gpu_checks_cpu_half_trains_resumes_renders_and_times(tmp_path):
     """`benchmarks/gpu_check.sh`, what a session lent a GPU runs, passes here on the CPU."""
     log = tmp_path / "gpu_check.txt"

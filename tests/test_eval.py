@@ -36,6 +36,7 @@ def _render(*args, gl):
     return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("gl", ["egl", "osmesa"])
 @pytest.mark.parametrize("env", ["dmc:cartpole-swingup", "gym:Hopper-v5"])
 def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
@@ -58,6 +59,7 @@ def test_render_writes_an_mp4_of_real_frames(smoke_runs, tmp_path, env, gl):
     assert fps == pytest.approx(100.0 if env.startswith("dmc") else 125.0)
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_render_defaults_to_the_run_videos_folder(smoke_runs):
     done = _render(
         "--ckpt", smoke_runs["dmc:cartpole-swingup"], "--max-steps", "3", "--width", "64", "--height", "48", gl="egl"
@@ -78,6 +80,7 @@ def test_render_bad_checkpoint_paths(args, fragment):
     assert done.returncode == 2 and fragment in done.stderr and "Traceback" not in done.stderr
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_render_corrupt_checkpoint_and_unwritable_output(smoke_runs, tmp_path):
     bad = tmp_path / "ckpt-5.pt"
     bad.write_bytes(b"not a checkpoint")
@@ -121,6 +124,7 @@ def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
     assert "holds no run" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_training_saves_evaluation_videos_every_n_steps(tmp_path):
     import imageio.v3 as iio
 
@@ -161,6 +165,7 @@ def test_runs_are_labelled_by_agent_preset_or_arm(name, variant, label):
     assert agent_label({"agent": {"name": name}, "variant": variant}) == label
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_classic_control_task_trains_and_renders_through_its_own_drawing(smoke_runs, tmp_path):
     """gym:Pendulum-v1 is drawn by pygame (`render_mode="rgb_array"`), scaled to the size asked for."""
     import imageio.v3 as iio

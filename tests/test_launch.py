@@ -63,6 +63,7 @@ def _weights(workdir):
     return state["agent"]["learner"]
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
     steps = 1200
     straight = train(smoke_config(tmp_path / "a", num_steps=steps))
@@ -91,6 +92,7 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
             assert torch.equal(a[net][key], b[net][key]), f"{net}.{key} differs after resume"
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_sigterm_writes_a_final_checkpoint_and_exits_143(tmp_path):
     """Stopped, not finished: 143 (128 + SIGTERM), so a scheduler does not read the run as done."""
     workdir = str(tmp_path / "run")
@@ -241,6 +243,7 @@ def test_the_terminal_shows_returns_to_three_significant_figures(value, shown):
     assert significant(value) == shown  # 0.0211 printed as 0.0 looked like broken learning.
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_show_prints_every_field_with_its_value_and_origin_and_trains_nothing(tmp_path):
     done = subprocess.run(
         [

@@ -58,6 +58,7 @@ def _jsonl_steps(path):
         return [json.loads(line)["step"] for line in f]
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_killed_and_resumed_run_logs_every_step_once_to_a_logger_that_only_appends(tmp_path):
     workdir = str(tmp_path / "run")
     flags = ["num_steps=600", "checkpoint_every=200", "eval_every=100", "progress=False", f"workdir={workdir}"]
@@ -125,6 +126,7 @@ def _history(records):
     return rows
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_wandb_offline_runs_hold_the_csv_rows_the_config_and_the_videos_and_a_resume_continues_them(
     tmp_path, monkeypatch
 ):

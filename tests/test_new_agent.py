@@ -239,6 +239,7 @@ def _assert_renders(project, workdir: str, out: str) -> None:
     assert video.returncode == 0 and os.path.getsize(out) > 0, video.stderr
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_registered_agent_trains_resumes_and_renders_with_its_own_field(project_with_toy, tmp_path):
     project, workdir = project_with_toy, str(tmp_path / "toy-run")
     common = ["launch/run.py", "--config=configs/smoke.py", "--config.agent.name=toy", f"--config.workdir={workdir}"]
@@ -286,6 +287,7 @@ class Lines(Logger):
 '''
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_logger_added_from_outside_sees_every_step_once_across_a_kill(project_with_toy, tmp_path):
     from tests.fakes import kill_at_checkpoint
 
@@ -313,6 +315,7 @@ def test_a_logger_added_from_outside_sees_every_step_once_across_a_kill(project_
         assert steps == list(range(every, 601, every)), stream  # Each step once, though the run was killed.
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_critic_ensemble_added_from_outside_trains_all_its_critics_resumes_and_renders(project_with_toy, tmp_path):
     """REDQ: 5 critics, a target over a random pair, the actor on their mean; nothing in the base changes."""
     project, workdir = project_with_toy, str(tmp_path / "redq-run")
@@ -355,6 +358,7 @@ def _checkpoint_tensors(workdir: str, step: int) -> dict:
     return dict(walk(state["agent"]))
 
 
+@pytest.mark.slow  # Starts a local Ray.
 @pytest.mark.xdist_group("ray")
 def test_a_sweep_runs_an_agent_and_a_logger_added_from_outside(project_with_toy, tmp_path):
     """The REDQ agent of the copy, and a logger in a package outside the project found by PYTHONPATH, in a sweep."""

@@ -101,6 +101,7 @@ def _train(plugins, workdir, steps, *extra):
     )
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_task_and_an_agent_from_outside_train_resume_and_render(plugins, tmp_path):
     workdir = tmp_path / "run"
     first = _train(plugins, workdir, 200)
@@ -118,6 +119,7 @@ def test_a_task_and_an_agent_from_outside_train_resume_and_render(plugins, tmp_p
     assert shown.returncode == 0 and "agent.bonus" in shown.stdout, shown.stderr
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_gymnasium_environment_class_from_outside_trains(plugins, tmp_path):
     done = _run(
         plugins,
@@ -146,6 +148,7 @@ def test_a_path_that_cannot_be_imported_is_one_line_naming_it_and_the_pythonpath
         assert f"PYTHONPATH={plugins}" in lines[0]
 
 
+@pytest.mark.slow  # Starts a local Ray.
 @pytest.mark.xdist_group("ray")
 def test_a_sweep_cell_trains_a_task_and_an_agent_from_outside(plugins, tmp_path):
     sweep_file = tmp_path / "sweep.py"
@@ -274,6 +277,7 @@ def _droq_run(plugins, tmp_path, name, steps, compile_, monkeypatch):
     return torch.load(latest, weights_only=True)["agent"]["learner"]
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_droq_from_outside_trains_compiled_and_eager_to_equal_generator_states_and_resumes_exactly(
     plugins, tmp_path, monkeypatch, capsys
 ):

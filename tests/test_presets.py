@@ -126,6 +126,7 @@ def _eval_and_weights(workdir):
     return [(r["step"], r["eval_return_mean"]) for r in rows], saved
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("variant", ["official", "paper"])
 def test_the_presets_train_and_resume_exactly_from_the_command_line(tmp_path, variant):
     """`--config=configs/hopper.py:<preset>` SIGKILLed after a checkpoint and rerun ends as a run never stopped."""

@@ -187,3 +187,11 @@ def test_adder_state_round_trips_mid_episode():
     for i, ts in enumerate(episode[3:], start=2):
         resumed.add(np.array([float(episode[i].observation[0])], np.float32), ts)
     assert _transitions(replay) == _transitions(whole)
+
+
+def test_replay_arrays_start_as_zeros():
+    from agents.replay import ReplayBuffer
+
+    replay = ReplayBuffer(64, 3, 2, seeds=(0, 1))
+    for name in ("obs", "action", "reward", "discount"):
+        assert not np.any(getattr(replay, name)), name

@@ -130,6 +130,7 @@ def test_the_parity_sweep_is_gym100ks_protocol_with_one_change_an_arm(tmp_path):
     }
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_the_sb3_peer_writes_cells_eval_table_reads_and_resumes_by_seed(tmp_path, capsys):
     from benchmarks import sb3_sac_cells
 

@@ -123,6 +123,7 @@ def test_bfloat16_runs_the_matmuls_in_bfloat16_and_keeps_everything_else_float32
             assert p.dtype == opt.state[p]["exp_avg"].dtype == torch.float32
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("name", sorted(LEARNERS))
 def test_bfloat16_update_tracks_the_float32_one_over_300_updates(name):
     """The faster update learns what the float32 one learns: same weights and batches, 300 updates.
@@ -183,6 +184,7 @@ def _eval_rows(workdir):
     return [(r["step"], r["eval_return_mean"]) for r in rows]
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_group_of_seeds_trains_each_as_its_own_run_would(tmp_path):
     group = train(_group_config(tmp_path, "group", seeds=(4, 9)))
     workdir = group["workdir"]
@@ -205,6 +207,7 @@ def test_a_group_of_seeds_trains_each_as_its_own_run_would(tmp_path):
     assert not os.path.exists(os.path.join(workdir, "seed4", "checkpoints"))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_killed_group_resumes_to_the_same_rows_and_weights(tmp_path):
     straight = train(_group_config(tmp_path, "a", num_seeds=3, num_steps=1200))
     workdir = str(tmp_path / "b" / "run")
@@ -238,6 +241,7 @@ def test_a_killed_group_resumes_to_the_same_rows_and_weights(tmp_path):
             assert torch.equal(value, wb["agent"]["learner"][net][key]), f"{net}.{key} differs after resume"
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_seed_of_a_group_renders_and_plots_as_a_run(tmp_path):
     workdir = train(smoke_config(tmp_path, num_seeds=2, num_steps=200))["workdir"]
     out = str(tmp_path / "seed1.mp4")

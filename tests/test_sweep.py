@@ -18,8 +18,8 @@ from launch.training import checkpoints
 from launch.training.train import train
 from tests.fakes import smoke_config, sweep_in_process
 
-# Sweeps start a local Ray each: these files run on one test worker, never two Rays at once.
-pytestmark = pytest.mark.xdist_group("ray")
+# Sweeps start a local Ray each: the Ray tests run on one test worker, never two Rays at once, in the slow tier.
+pytestmark = [pytest.mark.xdist_group("ray"), pytest.mark.slow]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SWEEP = os.path.join(ROOT, "launch", "sweep.py")

@@ -122,6 +122,7 @@ def test_the_report_counts_each_state(tmp_path):
     assert progress.report([cell], now=NOW)[-1] == "1 cells: 0 finished, 1 partial, 0 not started."
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_status_reads_a_sweep_whose_driver_holds_its_folder_and_writes_nothing(tmp_path):
     directory = tmp_path / "out"
     (cell,) = _cells(directory)

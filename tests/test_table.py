@@ -43,6 +43,7 @@ def _row(text: str, section: str, agent: str) -> str:
     return next(line for line in block.splitlines() if line.startswith(f"| {agent} |"))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_table_rows_hold_the_csvs_numbers_and_the_published_figures(tmp_path, capsys):
     runs = _sweep(tmp_path / "runs")
     out = str(tmp_path / "out" / "results")
@@ -160,6 +161,7 @@ def test_the_figure_wraps_long_sources_so_its_legend_is_no_wider_than_its_panels
     assert legend.y1 < min(p.y0 for p in panels)  # Below every panel with its axis labels.
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_table_names_seeds_short_of_the_budget(tmp_path):
     runs = _sweep(tmp_path / "runs", short_seed=True)
     out = str(tmp_path / "results")
@@ -170,6 +172,7 @@ def test_table_names_seeds_short_of_the_budget(tmp_path):
     assert "| sac | 2 x 4 |" in text  # The aggregate takes the seeds every task has.
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_table_reads_several_sweep_folders(tmp_path):
     _sweep(tmp_path / "grid")
     for seed in range(3):
@@ -238,6 +241,7 @@ def test_table_refuses_an_unknown_baseline_and_a_missing_reference(tmp_path, cap
     assert "No such file" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize(
     "tiny,fragment",
     [
@@ -267,6 +271,7 @@ def _set_precision(run, precision: str):
     (run / "config.json").write_text(json.dumps({**config, "precision": precision}))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_table_of_mixed_precision_cells_names_each_rows_precision_and_the_crossed_comparisons(tmp_path):
     runs = _sweep(tmp_path / "runs")
     for seed in range(5):  # sac's a-run cell ran in bfloat16; every other cell (no field: float32) did not.
@@ -284,6 +289,7 @@ def test_a_table_of_mixed_precision_cells_names_each_rows_precision_and_the_cros
     assert rows[1].startswith("| b-run | sspg - sac | ")
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
     runs = _sweep(tmp_path / "runs")
     for run in runs.iterdir():
@@ -293,6 +299,7 @@ def test_a_table_of_one_precision_has_no_precision_column(tmp_path):
     assert "against" not in table.reading(groups, 2000, "sac")
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_measured_figure_set_is_labelled_measured_not_published(tmp_path):
     """A run someone made with the protocol (one seed of another library) is not a paper's figure."""
     runs = _sweep(tmp_path / "runs")
@@ -304,6 +311,7 @@ def test_a_measured_figure_set_is_labelled_measured_not_published(tmp_path):
     assert "| SAC, published (a CSV) | - |" in text
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_the_aggregate_holds_published_sets_of_its_own_budget_only(tmp_path):
     """A reference with one agent's figures at two budgets: a table at 2000 steps aggregates the 2000 ones."""
     runs = _sweep(tmp_path / "runs")

@@ -129,6 +129,7 @@ def test_td3_has_no_temperature_and_its_own_fields_are_checked():
         TD3Config(noise_clip=float("nan"))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_td3_trains_from_the_command_line_into_a_folder_that_names_it_and_records_videos(tmp_path, monkeypatch):
     import os
 

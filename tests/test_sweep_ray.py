@@ -1,0 +1,93 @@
+"""A sweep's local Ray: private to the sweep, its workers import only the project, and nothing of it left after a
+killed driver and watchdog."""
+
+import pytest
+
+from tests.cli import started_until, wait_or_kill
+
+# Each test starts a local Ray: with the other Ray tests on one test worker, in the slow tier.
+pytestmark = [pytest.mark.xdist_group("ray"), pytest.mark.slow]
+
+
+def _planted(tmp_path):
+    """A `dm_control` package in a folder, which writes a mark if anything imports it."""
+    package = tmp_path / "cwd" / "dm_control"
+    package.mkdir(parents=True)
+    mark = tmp_path / "imported"
+    (package / "__init__.py").write_text(f"open({str(mark)!r}, 'w').close()\nraise ImportError('planted')\n")
+    return tmp_path / "cwd", mark
+
+
+def test_sweep_workers_never_import_from_the_folder_the_sweep_started_in_and_ray_stays_private(tmp_path):
+    import glob
+    import os
+    import shutil
+    import stat
+    import sys
+    import tempfile
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cwd, mark = _planted(tmp_path)
+    # The sweep's own temporary directory (short, for Ray's socket paths): a sweep that another test runs
+    # beside this one makes its Ray folder elsewhere, so every folder found here is this sweep's.
+    temp = tempfile.mkdtemp(prefix="t", dir="/tmp")
+    args = [
+        sys.executable,
+        os.path.join(root, "launch", "sweep.py"),
+        f"--sweep={os.path.join(root, 'sweeps', 'smoke.py')}",
+        "--sweep.envs=('dmc:cartpole-swingup',)",
+        "--sweep.agents=('sac',)",
+        "--sweep.seeds=(0,)",
+        "--dir=out",  # Relative: the cells chdir to the sweep's folder, where the planted package sits.
+    ]
+    found = lambda: set(glob.glob(os.path.join(temp, "sweep-ray-*")))  # noqa: E731
+    modes = {}
+
+    def started() -> bool:  # Each poll reads the modes, so a sweep that ends quickly is still seen.
+        for d in found():
+            try:
+                modes[d] = stat.S_IMODE(os.stat(d).st_mode)
+            except FileNotFoundError:
+                pass
+        return bool(modes) and (cwd / "out" / "dmc_cartpole-swingup").exists()
+
+    proc = started_until(args, cwd, started, env={**os.environ, "TMPDIR": temp})
+    out, err = wait_or_kill(proc, 300)
+    assert proc.returncode == 0, out + err
+    assert not mark.exists()  # No cell imported the planted package.
+    assert modes and all(mode == 0o700 for mode in modes.values()), modes  # Ray's own 0777 folders sit inside.
+    assert not (set(found()) & set(modes))  # Removed when the sweep ended.
+    shutil.rmtree(temp)  # Torch's compile cache sits there too.
+
+
+def test_a_ray_left_by_a_killed_driver_and_watchdog_is_ended_by_the_next_sweep_or_status(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    from launch.sweeping import leftovers
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # A driver that is gone: its pid no longer runs.
+    orphan = tempfile.mkdtemp(prefix=leftovers.PREFIX)
+    live = tempfile.mkdtemp(prefix=leftovers.PREFIX)
+    for folder, pid in ((orphan, dead.pid), (live, os.getpid())):
+        with open(os.path.join(folder, leftovers.DRIVER_FILE), "w") as f:
+            f.write(f"{pid}\n")
+    # A stand-in for Ray's agents: a process whose command line names the folder, as theirs do.
+    agent = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", os.path.join(orphan, "ray")])
+    said = []
+    try:
+        leftovers.clean(said.append)
+        assert agent.wait(timeout=30) is not None  # Ended.
+        assert not os.path.exists(orphan) and os.path.exists(live)  # A live driver's Ray is left alone.
+        assert (
+            len(said) == 1 and orphan in said[0] and f"(pid {agent.pid})" in said[0] and "ended and removed" in said[0]
+        )
+    finally:
+        agent.kill()
+        import shutil
+
+        shutil.rmtree(live, ignore_errors=True)
+        shutil.rmtree(orphan, ignore_errors=True)
