@@ -232,7 +232,7 @@ def _run(ray, todo, threads: int, done: int, total: int, lock=None) -> int:
         while pending or running:
             while pending and len(running) < limit:
                 cell = pending.pop(0)
-                running[task.remote(cell.config, os.getcwd())] = cell
+                running[task.remote(cell.config, os.getcwd(), min(limit, len(todo)))] = cell
             ready, _ = ray.wait(list(running), num_returns=1, timeout=LOCK_EVERY)
             if not ready:
                 if lock is not None:

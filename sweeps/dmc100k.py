@@ -1,30 +1,20 @@
-"""The state-based DMC-100k benchmark and its temperature study: six tasks, SSPG and SAC each with a
-learned and a fixed temperature (the 2x2), 5 seeds, 100k environment steps.
+"""The state-based DMC-100k benchmark and its temperature study: does SSPG match SAC on six dm_control tasks at 100k
+steps, and how much of any difference is the temperature rule (the 2x2)?
 
     python launch/sweep.py --sweep=sweeps/dmc100k.py --dir=benchmarks/results/dmc100k
 
-Arms: `sspg` (the default: alpha learned from 1.0 toward -|A| on H(s')), `sspg-fixed` (alpha
-fixed at 0.2, the paper's and the authors' setting, which the first round's `sspg` cells ran),
-`sac` (alpha learned from 1.0 toward -|A|, as shipped) and `sac-fixed` (SAC with alpha fixed at
-0.2). Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate
-environment; each arm's defaults as shipped, no per-task tuning. Each cell is one task x arm with
-its 5 seeds trained together, one torch thread per cell and one cell per core: that layout trained
-1.37-2.0x the seed-steps per second of one cell on both cores (`benchmarks/results/cell_layout.txt`),
-two at a time.
+Arms: `sspg` (alpha learned from 1.0 toward -|A| on H(s')), `sspg-fixed` (alpha fixed at 0.2, the paper's and the
+authors' setting), `sac` (alpha learned, as shipped) and `sac-fixed` (alpha fixed at 0.2); each arm's defaults, no
+per-task tuning. Protocol: 5 seeds a cell trained as one group, 100k steps, the paper's Algorithm 1 (updates
+through the random phase, pinned since the default moved to the field's), deterministic evaluation (`tanh(mu)`, 10
+episodes) every 10k steps on a separate environment. Two cells at a time at one thread each
+(`benchmarks/results/cell_layout.txt` chose that layout).
 
-Precision. The first 19 cells (every arm's but `sac-fixed`'s, and `sac-fixed` on finger-spin)
-ran in bfloat16 on a Xeon with AMX; every later cell, and every cell still to run, pins
-float32, the one precision every CPU and GPU has, so the table can grow on whatever machine a
-session gets. A cell keeps the precision it began in (`launch.sweeping.records.saved_precision`):
-the finished bfloat16 cells are reused as they ran, and tables say which precision each row ran
-in. The precision controls, on cartpole-swingup only (`exclude`): `sac-float32` is `sac` again in
-float32 with the compiled update, so against the bfloat16 `sac` cell (eager: it ran before the
-compiled update was the default) it differs in precision *and* compilation; `sac-float32-eager`
-(float32, `compile=False`) differs from `sac` in precision alone and from `sac-float32` in
-compilation alone.
-
-What each finished cell cost is its `cell.json`, tabled on the page: about 2 hours a cell at one thread,
-two at a time, on a 2-core machine.
+Precision: the first 19 cells ran in bfloat16 on a Xeon with AMX; later cells pin float32. A cell keeps the
+precision it began in (`launch.sweeping.records.saved_precision`) and tables say which each row ran in. The
+precision controls, on cartpole-swingup only (`exclude`): `sac-float32` (float32, compiled) and `sac-float32-eager`
+(float32, `compile=False`), so precision and compilation are each read alone against the bfloat16 eager `sac`.
+What the cells cost is their `cell.json`, tabled on the page.
 """
 
 from ml_collections import config_dict

@@ -2,24 +2,18 @@
 
     python launch/sweep.py --sweep=sweeps/gym100k.py --dir=benchmarks/results/gym100k
 
-The protocol of `sweeps/gym300k.py` at 100k steps, so it tests the claim early in training only: the
-paper's six tasks (Ant, Hopper, Reacher, Swimmer, Walker2d, Humanoid v5) and HalfCheetah outside the claim;
-arms `sspg` and `sac` as shipped (alpha learned toward -|A|), `sspg-fixed` and `sac-fixed` (alpha fixed at
-0.2: the paper's and the authors' setting); seeds 0-4 trained as one group a cell, float32 (every CPU and
-GPU has it); deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment,
-training-episode returns in train.csv beside it. One table, one budget: 300k stays `sweeps/gym300k.py`'s.
+The protocol of `sweeps/gym300k.py` at 100k steps, so it tests the claim early in training only: the paper's six
+tasks (`PAPER_TASKS`) and HalfCheetah outside the claim; arms `sspg` and `sac` as shipped (alpha learned toward
+-|A|), `sspg-fixed` and `sac-fixed` (alpha fixed at 0.2: the paper's and the authors' setting, on Humanoid too,
+where the authors use 0.1); seeds 0-4 trained as one group a cell, float32; deterministic evaluation (`tanh(mu)`,
+10 episodes) every 10k steps on a separate environment, training-episode returns in train.csv beside it. The
+protocol is the paper's Algorithm 1 (updates through the random phase), pinned since the default moved to the
+field's. Reacher, Swimmer and Humanoid joined after the first four tasks, and `sac-fixed` last, the protocol
+unchanged.
 
-The first cells ran Hopper, Walker2d, HalfCheetah and Ant with `sspg`, `sspg-fixed` and `sac`; Reacher,
-Swimmer and Humanoid (the rest of the paper's Figure 1) joined later with the protocol unchanged,
-`sspg-fixed` at alpha 0.2 on Humanoid too (the authors use 0.1 there: the page says so), and `sac-fixed`
-(alpha 0.2, SAC) last, for the paper's pair at one temperature rule. The protocol is the paper's
-Algorithm 1 (updates through the random phase), pinned since the default moved to the field's.
-
-How to run it: two cells at a time at one thread each (`--threads=1 --max_concurrent=2`), about 2 hours a
-cell on a 2-core machine; a Humanoid-v5 cell alone on both cores (`--threads=2 --max_concurrent=1`:
-two at a time would take about 3.7 h a cell, `benchmarks/results/cell_layout_humanoid.txt`). A partial cell
-resumes from its checkpoint on a machine that kept it. What each finished cell cost is its `cell.json`,
-tabled on the page.
+Run two cells at a time at one thread each (`--threads=1 --max_concurrent=2`), and a Humanoid-v5 cell alone on both
+cores (`--threads=2 --max_concurrent=1`; `benchmarks/results/cell_layout_humanoid.txt` chose that). A partial cell
+resumes from its checkpoint on a machine that kept it. What the cells cost is their `cell.json`, tabled on the page.
 """
 
 from ml_collections import config_dict

@@ -2,27 +2,15 @@
 
     python launch/sweep.py --sweep=sweeps/gym300k.py --dir=benchmarks/results/gym300k
 
-The paper says SSPG "performs comparably or outperforms SAC in all environments" of Gym
-MuJoCo (v2, training returns, five seeds, no intervals). Tasks: Hopper, Walker2d, HalfCheetah
-and Ant, v5. Arms: `sspg` (the default: alpha learned from 1.0 toward -|A| on H(s')),
-`sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting, made for Gym's reward
-scale) and `sac` (as shipped). Seeds 0-4 for every arm; defaults as shipped, no per-task tuning.
-Deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment;
-train.csv logs each training episode's return beside it (the paper's metric).
+The paper says SSPG "performs comparably or outperforms SAC in all environments" of Gym MuJoCo (v2, training
+returns, five seeds, no intervals). Tasks: Hopper, Walker2d, HalfCheetah and Ant, v5. Arms: `sspg` (alpha learned
+from 1.0 toward -|A| on H(s')), `sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting) and `sac`
+(as shipped); seeds 0-4 for every arm, no per-task tuning. Deterministic evaluation (`tanh(mu)`, 10 episodes) every
+10k steps on a separate environment; train.csv logs each training episode's return beside it (the paper's metric).
 
-Layout, and what it costs. A cell must finish inside one session (a fresh machine keeps no
-checkpoints), so the seeds go two to a cell: (0, 1), (2, 3) and (4), 36 cells, one torch thread
-each, two at a time, in float32 (it first pinned bfloat16, which only some CPUs have; no cell had
-run). At 100k steps the same protocol is `sweeps/gym100k.py`, what a 2-core CPU can pay now. The
-estimate below is the bfloat16 one of a Xeon with AMX; in float32 on a CPU without AMX a 2-seed
-cell takes longer, so this sweep waits for a faster machine. The estimate behind it, from committed
-measurements on the 2-core Xeon with AMX: the DMC-100k `sspg` walker-walk cell (5 seeds) took
-4726 s for 100k steps, 47 ms a step two cells at a time (its `cell.json`); a K=2 bfloat16 update
-costs 0.56x a K=5 one and K=1 0.36x (`benchmarks/results/update_speed_groups.txt`). So a 5-seed
-cell would take about 3.9 h for 300k steps, longer than a session; if the whole step scales as
-the update does, a 2-seed cell about 2.2 h and the 1-seed cell about 1.4 h (estimates: the first
-cells' `cell.json` measure them). In all about 70 cell-hours, 35 hours of the machine two cells at
-a time.
+Layout: a cell must finish inside one session (a fresh machine keeps no checkpoints), so the seeds go two to a cell,
+(0, 1), (2, 3) and (4): 36 cells, one torch thread each, two at a time, in float32. At 100k steps the same protocol
+is `sweeps/gym100k.py`, what a 2-core CPU can pay now; this sweep waits for a faster machine (no cell has run).
 """
 
 from sweeps import gym100k

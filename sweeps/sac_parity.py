@@ -2,24 +2,19 @@
 
     python launch/sweep.py --sweep=sweeps/sac_parity.py --dir=benchmarks/results/sac_parity
 
-Every cell is `sweeps/gym100k.py`'s protocol unchanged (100k steps, 5 seeds a cell trained as one
-group, float32, 10k uniform random steps first, 10 deterministic evaluation episodes every 10k on a
-separately seeded environment), so `sac` on Hopper-v5 is gym100k's committed cell and each arm here
-is one change from it:
+Every cell is `sweeps/gym100k.py`'s protocol unchanged, so `sac` on Hopper-v5 is gym100k's committed cell and each
+arm here is one change from it:
 
-- `sac-no-warmup-updates`: no update before 10k steps (`agent.min_replay=10000`), as SB3's
-  `learning_starts`, jaxrl and (at 5k) CleanRL; ours update from step 256 during the random phase.
+- `sac-no-warmup-updates`: no update before 10k steps (`agent.min_replay=10000`), as SB3's `learning_starts`,
+  jaxrl and (at 5k) CleanRL; gym100k's protocol updates from step 256, through the random phase.
 - `sac-half-entropy`: target entropy -|A|/2 (`agent.target_entropy_scale=0.5`), as jaxrl.
-- `sac-torch-init`: PyTorch's default `nn.Linear` initialisation (`agent.init='torch'`), as SB3 and
-  CleanRL; ours is Xavier-uniform with zero biases.
+- `sac-torch-init`: PyTorch's default `nn.Linear` initialisation (`agent.init='torch'`), as SB3 and CleanRL.
 - `sac` on Hopper-v4, to set beside SimbaV2's v4 figure without the version in between.
-- On Walker2d-v5, the arms that came out ahead of `sac` on Hopper-v5 by their interval (`CONFIRM`:
-  `sac-no-warmup-updates`, +645 [+73, +1405] at 100k), before anything is recommended from one task.
-  `sac` on Walker2d-v5 is gym100k's committed cell, as on Hopper-v5.
+- On Walker2d-v5, the arms that came out ahead of `sac` on Hopper-v5 (`CONFIRM`), before anything is recommended
+  from one task; `sac` on Walker2d-v5 is gym100k's committed cell.
 
-The peer, Stable-Baselines3's SAC on the same protocol (`sb3-sac`, Hopper-v5 and Walker2d-v5), is
-written into the same folder by `benchmarks/sb3_sac_cells.py`. No default changes on this study's
-evidence alone: the claim tables rest on the shipped protocol.
+The peer, Stable-Baselines3's SAC on the same protocol (`sb3-sac`, Hopper-v5 and Walker2d-v5), is written into the
+same folder by `benchmarks/sb3_sac_cells.py`. The page reads the results.
 """
 
 from ml_collections import config_dict

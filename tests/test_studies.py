@@ -221,3 +221,42 @@ def test_the_tables_aggregate_leaves_out_a_task_some_agents_have_not_run_rather_
     assert "Aggregate over 2 tasks" in text and "| sspg-fixed | 2 x 5 |" in text and "| sac | 2 x 5 |" in text
     assert "Left out of the aggregate: gym:Humanoid-v5 (some agents have not run it yet)." in text
     assert "Not in the aggregate" not in text
+
+
+def test_the_cost_table_is_read_from_the_cells_records_with_a_rule_of_thumb_for_planning(tmp_path):
+    import json
+
+    from eval.results.page import costs_table
+    from launch.sweeping.grid import Cell
+
+    cells = []
+    layouts = [("CPU A", 1, 2, 7200.0), ("CPU A", 1, 2, 9000.0), ("CPU A", 1, 2, 5400.0), ("CPU B", 2, 1, 3600.0)]
+    for seed, (cpu, threads, concurrent, seconds) in enumerate(layouts):
+        run = fake_run(tmp_path, "gym:Hopper-v5", "sac", seed, [1.0], every=1000)
+        record = {"steps": 1000, "run_seconds": seconds, "cpu": cpu, "threads": threads, "concurrent": concurrent}
+        (run / "cell.json").write_text(json.dumps(record))
+        cells.append(Cell("gym:Hopper-v5", "sac", (seed,), str(run), {"num_steps": 1000}))
+    cells.append(Cell("gym:Hopper-v5", "sac", (9,), str(tmp_path / "not-run"), {"num_steps": 1000}))
+    said = costs_table(cells)
+    assert "| CPU A | 1 | 2 | 3 | 2.0 | 0.1 |" in said, said  # The median of 2.0, 2.5 and 1.5 hours.
+    assert "| CPU B | 2 | 1 | 1 | 1.0 | 0.3 |" in said, said
+    assert "For planning: about 2.0 h a cell on CPU A, 1 thread a cell, 2 at once (the median of that row's 3" in said
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["dmc100k", "dmc100k_field", "dmc100k_official", "gym100k", "gym100k_field", "gym300k", "sac_parity", "smoke"],
+)
+def test_a_sweep_file_describes_its_study_in_at_most_20_lines_and_holds_no_measured_cost(name):
+    """Question, arms, protocol and command; what its cells cost is data (`cell.json`), tabled on its page."""
+    import ast
+    import os
+    import re
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "sweeps", f"{name}.py")
+    with open(path) as f:
+        doc = ast.get_docstring(ast.parse(f.read())) or ""
+    assert len(doc.splitlines()) <= 20, len(doc.splitlines())
+    assert f"--sweep=sweeps/{name}.py" in doc
+    costs = re.findall(r"\d[\d.]* ?(?:h|hours?|s|seconds|ms|minutes?|steps a second)\b(?! steps)", doc)
+    assert not costs, costs

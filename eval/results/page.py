@@ -102,11 +102,12 @@ def machines_table(workdirs: list[str]) -> str:
 
 
 def costs_table(cells: list[Cell]) -> str:
-    """What the finished cells cost, from their `cell.json`: per CPU and thread count, how many cells, the median
-    run clock (`run_seconds`, across resumes; older records: the last process's `seconds`) and steps a second."""
+    """What the finished cells cost, from their `cell.json`: per CPU, thread count and cells run at once, how many
+    cells, the median run clock (`run_seconds`, across resumes; older records: the last process's `seconds`) and
+    steps a second; and a rule of thumb for planning, from the most common layout."""
     import statistics
 
-    by: dict[tuple[str, str], list[tuple[float, int]]] = collections.defaultdict(list)
+    by: dict[tuple[str, str, str], list[tuple[float, int]]] = collections.defaultdict(list)
     for cell in cells:
         record = finished(cell)
         if record is None:
@@ -114,19 +115,34 @@ def costs_table(cells: list[Cell]) -> str:
         seconds = record.get("run_seconds") or record.get("seconds")
         if not isinstance(seconds, (int, float)) or seconds <= 0:
             continue
-        key = (str(record.get("cpu", NOT_RECORDED)), str(record.get("threads", NOT_RECORDED)))
+        key = tuple(str(record.get(k, NOT_RECORDED)) for k in ("cpu", "threads", "concurrent"))
         by[key].append((float(seconds), int(record["steps"])))
     if not by:
         return ""
-    lines = ["| CPU | threads | cells | median hours a cell | median steps a second a cell |", "|---|---|---|---|---|"]
-    for (cpu, threads), runs in sorted(by.items(), key=lambda item: (-len(item[1]), item[0])):
+    head = "| CPU | threads | cells at once | cells | median hours a cell | median steps a second a cell |"
+    lines = [head, "|---|---|---|---|---|---|"]
+    ordered = sorted(by.items(), key=lambda item: (-len(item[1]), item[0]))
+    for (cpu, threads, concurrent), runs in ordered:
         hours = statistics.median(s for s, _ in runs) / 3600
         rate = statistics.median(n / s for s, n in runs)
-        lines.append(f"| {cpu} | {threads} | {len(runs)} | {hours:.1f} | {rate:.1f} |")
+        lines.append(f"| {cpu} | {threads} | {concurrent} | {len(runs)} | {hours:.1f} | {rate:.1f} |")
+    # The layout a planner would reuse: the most common one whose threads are recorded, where any is.
+    (cpu, threads, concurrent), runs = next((g for g in ordered if g[0][1] != NOT_RECORDED), ordered[0])
+    layout = "".join(
+        [
+            f", {threads} thread{'s' if threads != '1' else ''} a cell" if threads != NOT_RECORDED else "",
+            f", {concurrent} at once" if concurrent != NOT_RECORDED else "",
+        ]
+    )
+    thumb = (
+        f"For planning: about {statistics.median(s for s, _ in runs) / 3600:.1f} h a cell on {cpu}{layout} (the "
+        f"median of that row's {len(runs)} cell{'s' if len(runs) != 1 else ''}); another machine or load moves it.\n"
+    )
     return (
         "What the finished cells cost (their `cell.json`: `run_seconds`, the run's clock across resumes; a record "
-        "older than that field gives its last process's seconds, short for a resumed cell; two cells at a time "
-        "unless threads say 2; seconds compare only across like machines and loads):\n\n" + "\n".join(lines) + "\n"
+        "older than that field gives its last process's seconds, short for a resumed cell; cells at once is the "
+        "driver's limit, not recorded before it was, when the campaigns ran two at a time at one thread and one "
+        "alone at two; seconds compare only across like machines and loads):\n\n" + "\n".join(lines) + "\n\n" + thumb
     )
 
 

@@ -17,13 +17,15 @@ from launch.sweeping.records import CELL_FILE
 from launch.sweeping.sweep_file import ROOT
 
 
-def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
+def run_cell(config: dict[str, Any], cwd: str | None = None, concurrent: int | None = None) -> dict[str, Any]:
     """Trains (or resumes) one cell; returns its summary. A finished cell writes `cell.json`.
 
     Args:
       config: the cell's run config.
       cwd: the sweep's working directory, which a relative workdir is relative to (a Ray
         worker starts in a folder of Ray's own).
+      concurrent: how many cells the driver runs at once (its limit), recorded beside the seconds: a cell's
+        cost depends on what shares the machine with it.
 
     Raises:
       whatever training raises but a user error (returned as `{"error": ...}`): Ray retries the
@@ -62,6 +64,7 @@ def run_cell(config: dict[str, Any], cwd: str | None = None) -> dict[str, Any]:
         # Seconds compare only across like machines: the CPU, torch and the threads it trained with.
         **machine(config.get("threads") or torch.get_num_threads(), torch.__version__),
         "commit": commit,
+        **({"concurrent": concurrent} if concurrent is not None else {}),
     }
     if not summary["interrupted"] and summary["steps"] >= config["num_steps"]:
         with open(os.path.join(workdir, CELL_FILE + ".tmp"), "w") as f:

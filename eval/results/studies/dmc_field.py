@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 
 from eval.results import comparisons as cmp
-from eval.results.page import RESULTS, Study, campaign, cells_status, study_cells
+from eval.results.page import RESULTS, Study, campaign, cells_status, costs_table, study_cells
 from eval.results.published import against_references
 from eval.results.reading import study_reading
 from eval.results.reference import load_reference
@@ -46,6 +46,7 @@ def build() -> Study:
         PROTOCOL,
         reading,
         status,
+        costs_table(cells),
         "## sspg - sac\n",
         cmp.floors_said(groups, envs),
         f"The claim over the six: **{claimed}** ({cmp.family(rows)}).\n",

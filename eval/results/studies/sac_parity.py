@@ -19,7 +19,7 @@ import numpy as np
 from eval.plot import find_runs, load_groups
 from eval.results import comparisons as cmp
 from eval.results.figures import figure
-from eval.results.page import PAGES, RESULTS, Study, cells_status, machines_table, study_cells
+from eval.results.page import PAGES, RESULTS, Study, cells_status, costs_table, machines_table, study_cells
 from eval.results.published import where
 from eval.results.reading import study_reading
 from eval.results.reference import load_reference
@@ -100,9 +100,10 @@ def build() -> Study:
     body = [
         "## Protocol\n",
         protocol,
-        study_reading(NAME, STEP, study_cells(NAME)),
+        study_reading(NAME, STEP, cells),
         status,
         *([f"The machines the finished cells ran on:\n\n{machines}"] if machines else []),
+        costs_table(cells),
         "## What it finds\n",
         words,
         "## Ours against Stable-Baselines3's SAC\n",
