@@ -85,6 +85,8 @@ def test_the_smoke_sweep_completes_every_cell(smoke_sweep):
                 assert record["torch"] == torch.__version__ and record["threads"] >= 1
                 # At the driver's priority, not Ray's default 15: a niced cell gives way to anything beside it.
                 assert record["niceness"] == os.nice(0)
+                # What shared the machine with it: the driver's limit of cells at once, there to read its seconds by.
+                assert 1 <= record["concurrent"] <= len(envs) * len(agents) * len(seeds), record
                 with open(os.path.join(cell, "config.json")) as f:
                     config = json.load(f)
                 assert (config["env"], config["agent"]["name"], config["seed"]) == (env, agent, seed)
