@@ -88,16 +88,9 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
             )
         seen[key] = run
         path = os.path.join(run, "metrics", "eval.csv")
-        rows = read_rows(path, warn)[1] if os.path.exists(path) else []
-        steps = np.array([int(float(r["step"])) for r in rows], dtype=int)
-        returns = np.array([float(r["eval_return_mean"]) for r in rows])
-        bad = np.flatnonzero(~np.isfinite(returns) | (np.abs(returns) >= ABSURD))
-        if len(bad):
-            raise RunError(
-                f"{path}: the row at step {steps[bad[0]]} has eval_return_mean {returns[bad[0]]}, not a finite "
-                f"return (beyond +-{ABSURD:g}, no episode's return): no statistic over it would mean anything: rerun "
-                "that run, or remove it from the folder."
-            )
+        rows = read_columns(path, ("step", "eval_return_mean"), warn) if os.path.exists(path) else []
+        steps = numbers(rows, "step").astype(int)
+        returns = returns_of(rows, "eval_return_mean", path)
         repeated = [int(x) for x in np.unique(steps) if (steps == x).sum() > 1]
         if repeated:
             raise RunError(
@@ -123,14 +116,42 @@ def _random_phase(run: str, config: dict, warn) -> np.ndarray:
     start = config.get("start_steps") or 0
     if not start or not os.path.exists(path):
         return np.array([])
-    rows = read_rows(path, warn)[1]
-    return np.array(
-        [
-            float(r["episode_return"])
-            for r in rows
-            if r.get("episode_return") not in (None, "") and int(float(r["step"])) <= start
-        ]
-    )
+    rows = [r for r in read_columns(path, ("step", "episode_return"), warn) if r["episode_return"] != ""]
+    # Every margin's origin: a NaN here would void the page's verdicts, so every row is checked.
+    return returns_of(rows, "episode_return", path)[numbers(rows, "step") <= start]
+
+
+def read_columns(path: str, columns: tuple[str, ...], warn=None) -> list[dict[str, str]]:
+    """A metrics CSV's rows (`read_rows`: cut or garbled rows dropped, told to `warn`), refusing a file that lacks
+    one of `columns` (RunError naming the file): a header of another tool, or damaged, would read as no rows."""
+    header, rows = read_rows(path, warn)
+    missing = [c for c in columns if c not in header]
+    if missing and (header or os.path.getsize(path)):
+        raise RunError(
+            f"{path} has no {missing[0]!r} column (a file of another tool, or its header damaged): restore it, or "
+            "remove that run from the folder."
+        )
+    return rows
+
+
+def numbers(rows: list[dict[str, str]], column: str) -> np.ndarray:
+    """`column` of rows read by `read_columns` (which has checked the column is there, and `read_rows` that every
+    field is a number), as floats."""
+    return np.array([float(r[column]) for r in rows], dtype=float)
+
+
+def returns_of(rows: list[dict[str, str]], column: str, path: str) -> np.ndarray:
+    """`numbers` of a column of returns, refusing (RunError naming the file and the row's step) a NaN, an infinity or
+    a value past `ABSURD`: no statistic over it would mean anything."""
+    returns = numbers(rows, column)
+    bad = np.flatnonzero(~np.isfinite(returns) | (np.abs(returns) >= ABSURD))
+    if len(bad):
+        raise RunError(
+            f"{path}: the row at step {rows[bad[0]].get('step')} has {column} {returns[bad[0]]}, not a finite return "
+            f"(beyond +-{ABSURD:g}, no episode's return): no statistic over it would mean anything: rerun that run, or "
+            "remove it from the folder."
+        )
+    return returns
 
 
 def aggregate(seeds: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

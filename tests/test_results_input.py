@@ -2,6 +2,7 @@
 line, and say what their numbers are where they could mislead."""
 
 import json
+import re
 
 import pytest
 
@@ -169,3 +170,45 @@ def test_no_aggregate_says_why_in_one_readable_sentence(tmp_path):
     text = tables.tables(load_groups(find_runs([str(tmp_path / "runs")])), None)
     line = next(line for line in text.splitlines() if line.startswith("No aggregate"))
     assert line.startswith("No aggregate: fewer than 2 tasks are left. Left out of the aggregate, where dividing")
+
+
+def _rewrite(path, old, new):
+    path.write_text(path.read_text().replace(old, new, 1))
+
+
+@pytest.mark.parametrize(
+    "damage, said",
+    [
+        (
+            lambda run: _rewrite(run / "metrics" / "eval.csv", "eval_return_mean", "eval_return"),
+            "no 'eval_return_mean'",
+        ),
+        (lambda run: _rewrite(run / "metrics" / "eval.csv", "step,eval", "step_,eval"), "no 'step' column"),
+        (lambda run: _rewrite(run / "metrics" / "train.csv", ",-40.0\n", ",nan\n"), "has episode_return nan"),
+        (lambda run: _rewrite(run / "metrics" / "train.csv", "episode_return", "ret"), "no 'episode_return' column"),
+    ],
+)
+def test_a_damaged_log_is_refused_in_one_line_naming_its_file(tmp_path, damage, said):
+    """Where a page reads a number (the evaluations, the random phase's returns, the last training episodes), a
+    missing column, a non-number or a non-finite return is refused naming the file: never a traceback, never a NaN."""
+    from eval.plot import RunError
+    from eval.results.training import episodes
+
+    run = fake_run(tmp_path, "gym:Reacher-v5", "sac", 0, [1.0, 2.0], random=[-40.0, -44.0])
+    assert len(load_groups(find_runs([str(tmp_path)]))) == 1 and episodes(str(run))[1]  # As written, it reads.
+    damage(run)
+    with pytest.raises(RunError, match=re.escape(said)) as caught:
+        load_groups(find_runs([str(tmp_path)]))
+        episodes(str(run))
+    assert "\n" not in str(caught.value) and str(run) in str(caught.value), caught.value
+
+
+def test_a_non_finite_training_return_after_the_random_phase_is_refused_by_the_papers_metric(tmp_path):
+    from eval.plot import RunError
+    from eval.results.training import episodes
+
+    run = fake_run(tmp_path, "gym:Reacher-v5", "sac", 0, [1.0, 2.0], random=[-40.0, -44.0])
+    with open(run / "metrics" / "train.csv", "a") as f:
+        f.write("500,3,inf\n")  # After start_steps (100): not the random phase, but the last training episode.
+    with pytest.raises(RunError, match="the row at step 500 has episode_return inf"):
+        episodes(str(run))

@@ -34,14 +34,16 @@ def _stamp(path: str) -> tuple[int, int] | None:
 
 @functools.lru_cache(maxsize=4096)
 def _episodes(run: str, stamp) -> tuple[dict | None, list[dict[str, str]]]:
-    from launch.loggers import read_rows
     from launch.training.resolve import read_config_json
 
     path = os.path.join(run, "metrics", "train.csv")
     if stamp[1] is None:
         return read_config_json(run), []
-    _, rows = read_rows(path)
-    return read_config_json(run), [r for r in rows if r.get("episode_return") not in (None, "")]
+    from eval.plot import read_columns, returns_of
+
+    rows = [r for r in read_columns(path, ("step", "episode_return")) if r["episode_return"] != ""]
+    returns_of(rows, "episode_return", path)  # The paper's metric is these rows: a NaN would be a table's number.
+    return read_config_json(run), rows
 
 
 def last_episode(rows: list[dict[str, str]], step: int) -> dict[str, str] | None:
