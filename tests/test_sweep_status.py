@@ -41,10 +41,28 @@ def _checkpoint(workdir, step):
     _write(os.path.join(workdir, "checkpoints", f"ckpt-{step}.pt"), "")  # Its name is what is read.
 
 
-def _finished(workdir, record, last_eval_step=300):
+def _finished(workdir, record, last_eval_step=300, config=None):
+    """A finished cell's files: its record, its arm's config (or `config`) and an evaluation of 5 at the end."""
+    import tempfile
+
+    from launch.training.resolve import resolve_config
+
+    if config is None:
+        with tempfile.TemporaryDirectory() as scratch:
+            config = resolve_config(_cells(scratch)[0].config)
     _write(os.path.join(workdir, "cell.json"), json.dumps(record))
-    _write(os.path.join(workdir, "config.json"), "{}")
+    _write(os.path.join(workdir, "config.json"), json.dumps(config))
     _write(os.path.join(workdir, "metrics", "eval.csv"), f"step,eval_return_mean\n{last_eval_step},5\n")
+
+
+def _other_arms_config():
+    import tempfile
+
+    from launch.training.resolve import resolve_config
+
+    with tempfile.TemporaryDirectory() as scratch:
+        config = resolve_config(_cells(scratch)[0].config)
+    return {**config, "agent": {**config["agent"], "actor_lr": 0.5}}
 
 
 CELL = "dmc:cartpole-swingup sspg seed 0"
@@ -101,6 +119,28 @@ CASES = [
         f"{CELL}: finished, 300 steps in 30 min.",
     ),
     (
+        "finished, its last evaluation what its record says",
+        lambda w: _finished(
+            w, {"steps": 300, "run_seconds": 12.0, "last_eval": [{"step": 300, "eval_return_mean": 5.0}]}
+        ),
+        "finished",
+        f"{CELL}: finished, 300 steps in 12 s.",
+    ),
+    (
+        "tampered: an evaluation edited since the cell finished",
+        lambda w: _finished(w, {"steps": 300, "last_eval": [{"step": 300, "eval_return_mean": 4.0}]}),
+        "damaged",
+        f"{CELL}: damaged: seed 0's metrics/eval.csv ends at step 300 with 5, where cell.json recorded 4 at step 300; "
+        "restore its files (git checkout, or the copy it came from), or delete the cell to rerun it.",
+    ),
+    (
+        "tampered: a config.json of another run",
+        lambda w: _finished(w, {"steps": 300}, config=_other_arms_config()),
+        "damaged",
+        f"{CELL}: damaged: its config.json is not its arm's: agent.actor_lr: 0.5 there, 0.0003 now; restore its files "
+        "(git checkout, or the copy it came from), or delete the cell to rerun it.",
+    ),
+    (
         "a record whose evaluations were cut is not finished",
         lambda w: (_finished(w, {"steps": 300}, last_eval_step=150), _checkpoint(w, 200)),
         "partial",
@@ -120,6 +160,8 @@ def test_the_report_counts_each_state(tmp_path):
     (cell,) = _cells(tmp_path / "out")
     _checkpoint(cell.workdir, 100)
     assert progress.report([cell], now=NOW)[-1] == "1 cells: 0 finished, 1 partial, 0 not started."
+    _finished(cell.workdir, {"steps": 300}, config=_other_arms_config())
+    assert progress.report([cell], now=NOW)[-1] == "1 cells: 0 finished, 1 damaged, 0 partial, 0 not started."
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).

@@ -178,6 +178,13 @@ def _cut(path):
     path.write_text("".join(lines[:-2]))  # The last evaluations gone: the cell no longer reaches its budget.
 
 
+def _edit_last_return(path):
+    lines = path.read_text().splitlines(keepends=True)
+    fields = lines[-1].split(",")
+    fields[1] = str(float(fields[1]) + 100.0)  # A better last evaluation, written by hand.
+    path.write_text("".join(lines[:-1]) + ",".join(fields))
+
+
 @pytest.mark.parametrize(
     "damage, said",
     [
@@ -185,6 +192,7 @@ def _cut(path):
         (lambda cell: _cut(cell / "seed0" / "metrics" / "eval.csv"), "files do not agree"),
         (lambda cell: (cell / "cell.json").write_text("{not json"), "files do not agree"),
         (lambda cell: (cell.parent.parent / "stray-arm" / "seeds0-4").mkdir(parents=True), "is not a cell of"),
+        (lambda cell: _edit_last_return(cell / "seed3" / "metrics" / "eval.csv"), "where cell.json recorded"),
     ],
 )
 def test_a_damaged_committed_study_is_refused_not_paged_in_silence(tmp_path, monkeypatch, damage, said):

@@ -14,7 +14,7 @@ import os
 
 from launch.sweeping.grid import Cell, expand
 from launch.sweeping.machine import NOT_RECORDED
-from launch.sweeping.records import CELL_FILE, finished, saved_precision
+from launch.sweeping.records import CELL_FILE, disagreement, finished, saved_precision
 from launch.sweeping.sweep_file import load_python_file
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # eval/results/ -> the project.
@@ -60,11 +60,17 @@ def _check_committed(directory: str, cells: list[Cell], peers=()) -> None:
         record = os.path.join(cell.workdir, CELL_FILE)
         if not os.path.exists(record):
             continue
-        if finished(cell) is None:
+        ran = finished(cell)
+        if ran is None:
             raise ResultsError(
                 f"{relative(record)} says the cell ran, but its files do not agree (an unreadable record, or a seed's "
                 "config.json or metrics/eval.csv missing or cut before the budget): restore them from git, or remove "
                 "the cell to rerun it; no page is written from it as it is."
+            )
+        if wrong := disagreement(cell, ran):  # An evaluation edited since it finished would change a page silently.
+            raise ResultsError(
+                f"{relative(cell.workdir)}: {wrong}: restore its files from git, or remove the cell to rerun it; no "
+                "page is written from it as it is."
             )
 
 

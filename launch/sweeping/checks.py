@@ -18,23 +18,27 @@ def check_existing(cells: list[Cell]) -> None:
       SweepError: naming the cell, the first differing field and the fix.
     """
     for cell in cells:
-        path = os.path.join(cell.workdir, CONFIG_JSON)
-        try:
-            with open(path) as f:
-                saved = json.load(f)
-        except (OSError, ValueError):
-            continue  # No run yet, or one the run itself reports on.
-        if not isinstance(saved, dict):
-            continue
-        try:
-            difference = first_difference(saved, resolve_config(cell.config))
-        except ConfigError:
-            continue  # A config the cell's own run will refuse, in its log.
-        if difference:
+        if difference := config_difference(cell):
             raise SweepError(
                 f"cell {cell.name}: {cell.workdir} holds a run of another config ({difference}); was the arm "
                 "changed after it ran? Give the changed arm a new name, or delete that folder to rerun it."
             )
+
+
+def config_difference(cell: Cell) -> str | None:
+    """The first field where the run in a cell's folder differs from the cell's config, or None (no run yet, or
+    a config the cell's own run will refuse, in its log)."""
+    try:
+        with open(os.path.join(cell.workdir, CONFIG_JSON)) as f:
+            saved = json.load(f)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(saved, dict):
+        return None
+    try:
+        return first_difference(saved, resolve_config(cell.config)) or None
+    except ConfigError:
+        return None
 
 
 def check_devices(cells: list[Cell], gpus_per_cell: float) -> None:

@@ -19,10 +19,18 @@ RATE_WINDOW = 600.0  # Seconds of the run's clock a rate is read over: several e
 
 
 def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
-    """`(state, line)`: the state is "finished", "partial" or "not started"; the line says it for `cell`."""
+    """`(state, line)`: the state is "finished", "damaged" (finished, but its files disagree with its record or its
+    arm), "partial" or "not started"; the line says it for `cell`."""
     now = time.time() if now is None else now
     record = records.finished(cell)
     if record is not None:
+        difference = checks.config_difference(cell)
+        wrong = records.disagreement(cell, record) or (difference and f"its config.json is not its arm's: {difference}")
+        if wrong:  # Edited or replaced since it finished: its files no longer say what its record does.
+            return "damaged", (
+                f"{cell.name}: damaged: {wrong}; restore its files (git checkout, or the copy it came from), or delete "
+                "the cell to rerun it."
+            )
         seconds = _run_seconds(record)
         cost = f" in {_ago(seconds)}" if seconds is not None else ""  # Short cells in s or min, not "0.0 h".
         return "finished", f"{cell.name}: finished, {record['steps']} steps{cost}."
@@ -51,8 +59,9 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
 def report(cells: list[grid.Cell], now: float | None = None) -> list[str]:
     """A line per cell, then the counts."""
     described = [describe(cell, now) for cell in cells]
-    counts = {state: sum(s == state for s, _ in described) for state in ("finished", "partial", "not started")}
-    total = ", ".join(f"{n} {state}" for state, n in counts.items())
+    states = ("finished", "damaged", "partial", "not started")
+    counts = {state: sum(s == state for s, _ in described) for state in states}
+    total = ", ".join(f"{n} {state}" for state, n in counts.items() if n or state != "damaged")
     return [line for _, line in described] + [f"{len(cells)} cells: {total}."]
 
 

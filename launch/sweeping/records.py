@@ -119,6 +119,30 @@ def finished(cell: Cell) -> dict[str, Any] | None:
     return record
 
 
+def disagreement(cell: Cell, record: dict[str, Any]) -> str | None:
+    """What in a finished cell's files disagrees with its record, or None: each seed's last evaluation in
+    `metrics/eval.csv` must be the one `cell.json` recorded when the cell finished (the CSV's 6 significant
+    digits), so an evaluation edited, replaced or copied from elsewhere since is named, not read."""
+    from launch.loggers import read_rows
+
+    recorded = record.get("last_eval")
+    if not isinstance(recorded, list) or len(recorded) != len(cell.seeds):
+        return None  # An older record, without its evaluations: nothing to hold the files to.
+    for seed, where, saved in zip(cell.seeds, seed_workdirs(cell), recorded):
+        rows = read_rows(os.path.join(where, "metrics", "eval.csv"))[1]
+        try:
+            step, mean = int(saved["step"]), float(f"{saved['eval_return_mean']:.6g}")
+        except (KeyError, TypeError, ValueError):
+            return None  # An older record's evaluation (its clock only): nothing to hold the files to.
+        last = rows[-1] if rows else {}
+        if int(float(last.get("step", -1))) != step or float(last.get("eval_return_mean", "nan")) != mean:
+            return (
+                f"seed {seed}'s metrics/eval.csv ends at step {last.get('step')} with {last.get('eval_return_mean')}, "
+                f"where cell.json recorded {mean:g} at step {step}"
+            )
+    return None
+
+
 def saved_precision(workdir: str) -> str | None:
     """The precision of the run a cell's folder already holds (finished or not), or None.
 
