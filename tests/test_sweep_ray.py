@@ -91,3 +91,60 @@ def test_a_ray_left_by_a_killed_driver_and_watchdog_is_ended_by_the_next_sweep_o
 
         shutil.rmtree(live, ignore_errors=True)
         shutil.rmtree(orphan, ignore_errors=True)
+
+
+def test_a_sweep_whose_driver_and_watchdog_are_killed_leaves_no_process_after_the_next_status(tmp_path):
+    """The real thing: a cell training under a local Ray, its driver and watchdog SIGKILLed; `--status` then ends
+    every process of that Ray (its GCS, raylet, agents and the worker training the cell) and removes its folder."""
+    import os
+    import signal
+    import sys
+    import time
+
+    import psutil
+
+    from launch.sweeping import leftovers
+    from tests.cli import ROOT, SWEEP, cli
+    from tests.test_sweep import _sweep_file
+
+    sweep = _sweep_file(tmp_path, overrides={"num_steps": 100_000, "eval_every": 50_000, "checkpoint_every": 50_000})
+    out = tmp_path / "out"
+    args = [sys.executable, SWEEP, f"--sweep={sweep}", f"--dir={out}", "--threads=1"]
+    train_csv = out / "dmc_cartpole-swingup" / "sspg" / "seed0" / "metrics" / "train.csv"
+    driver = started_until(args, ROOT, train_csv.exists, timeout=300)
+    folder = None
+
+    def of_the_ray(process) -> bool:
+        try:
+            return any(folder in p for p in process.cmdline()) or process.environ().get(leftovers.ENV_VAR) == folder
+        except psutil.Error:
+            return False
+
+    try:
+        assert train_csv.exists(), "the cell never started"
+        (folder,) = [
+            f
+            for f in leftovers._folders()
+            if open(os.path.join(f, leftovers.DRIVER_FILE)).read().strip() == str(driver.pid)
+        ]
+        watchdog = [p for p in psutil.process_iter() if of_the_ray(p) and "ray_watchdog" in " ".join(p.cmdline())]
+        before = [p for p in psutil.process_iter() if of_the_ray(p)]
+        assert watchdog and len(before) >= 4, [p.cmdline()[:2] for p in before]  # GCS, raylet, agents, the cell.
+        for p in (driver, *watchdog):
+            os.kill(p.pid, signal.SIGKILL)
+        driver.wait(timeout=30)
+        time.sleep(1.0)
+        assert any(p.is_running() for p in before if p.pid not in {driver.pid, *(w.pid for w in watchdog)})
+        status = cli(SWEEP, f"--sweep={sweep}", f"--dir={out}", "--status")
+        assert status.returncode == 0, status.stdout + status.stderr
+        assert f"left {folder}" in status.stdout and "ended and removed" in status.stdout, status.stdout
+        deadline = time.time() + 30
+        while time.time() < deadline and [p for p in psutil.process_iter() if of_the_ray(p)]:
+            time.sleep(0.5)
+        left = [p.cmdline()[:2] for p in psutil.process_iter() if of_the_ray(p)]
+        assert not left, left
+        assert not os.path.exists(folder)
+    finally:
+        driver.kill()
+        if folder and os.path.exists(folder):
+            leftovers.end(folder)

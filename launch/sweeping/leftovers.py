@@ -1,9 +1,11 @@
 """What a sweep's local Ray left behind when its driver and its watchdog were both killed: found and ended.
 
 Each local Ray writes `driver.pid` in its private folder (`local_ray.LocalRay`). A folder of this
-user's whose driver is gone, with no watchdog left to clean it, is a leftover: its processes (those
-whose command line names the folder: Ray's GCS, raylet, agents and workers) get SIGTERM, then SIGKILL,
-and the folder is removed. `launch/sweep.py` does this before it starts a Ray, and `--status` too.
+user's whose driver is gone, with no watchdog left to clean it, is a leftover: its processes get SIGTERM,
+then SIGKILL, and the folder is removed. A process is the Ray's when its command line names the folder
+(Ray's GCS, raylet and agents) or its environment carries the folder as `ENV_VAR` (every process Ray
+started, its workers too, whose command lines Ray rewrites to `ray::run_cell`). `launch/sweep.py` does
+this before it starts a Ray, and `--status` too.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import tempfile
 import time
 
 DRIVER_FILE = "driver.pid"
+ENV_VAR = "SWEEP_RAY_DIR"  # The private folder, in the environment of every process the sweep's Ray starts.
 PREFIX = "sweep-ray-"
 GRACE = 5.0  # Seconds between SIGTERM and SIGKILL.
 
@@ -58,7 +61,7 @@ def end(folder: str) -> list[str]:
         try:
             if process.info["uids"] and process.info["uids"].real != os.getuid():
                 continue
-            if any(folder in part for part in process.info["cmdline"] or ()):
+            if any(folder in part for part in process.info["cmdline"] or ()) or _started_by(process, folder):
                 found.append(process)
         except (psutil.Error, TypeError):
             continue
@@ -78,6 +81,16 @@ def end(folder: str) -> list[str]:
             pass
     shutil.rmtree(folder, ignore_errors=True)
     return [f"{(p.info['name'] or '?')} (pid {p.info['pid']})" for p in found]
+
+
+def _started_by(process, folder: str) -> bool:
+    """Whether `process` was started by the Ray of `folder` (its environment names it)."""
+    import psutil
+
+    try:
+        return process.environ().get(ENV_VAR) == folder
+    except psutil.Error:
+        return False
 
 
 def clean(say) -> None:

@@ -75,6 +75,7 @@ class LocalRay:
         self.temp_dir: str | None = None  # Ray's, inside `private_dir`.
         self.private_dir: str | None = None
         self._made_token = False  # Whether RAY_AUTH_TOKEN is this sweep's own, to be taken back at its end.
+        self._env_before: str | None = None
 
     def __enter__(self):
         import ray
@@ -83,6 +84,9 @@ class LocalRay:
 
         self.private_dir = _private_dir()
         self.temp_dir = os.path.join(self.private_dir, "ray")
+        # Every process Ray starts inherits it: how a later sweep finds them if driver and watchdog are killed.
+        self._env_before = os.environ.get(leftovers.ENV_VAR)
+        os.environ[leftovers.ENV_VAR] = self.private_dir
         with open(os.path.join(self.private_dir, leftovers.DRIVER_FILE), "w") as f:
             f.write(f"{os.getpid()}\n")  # How a later sweep tells a leftover (its driver gone) from a live one.
         self._watchdog = subprocess.Popen(
@@ -118,6 +122,8 @@ class LocalRay:
 
     def close(self) -> None:
         """Tells the watchdog the driver is done: it stops what is left of Ray and removes its folder."""
+        from launch.sweeping import leftovers
+
         if self._watchdog is not None:
             self._watchdog.stdin.close()
             try:
@@ -125,6 +131,11 @@ class LocalRay:
             except subprocess.TimeoutExpired:
                 pass  # It finishes on its own; the sweep need not wait.
             self._watchdog = None
+        if os.environ.get(leftovers.ENV_VAR) == self.private_dir:  # Not handed to an in-process caller's next Ray.
+            if self._env_before is None:
+                os.environ.pop(leftovers.ENV_VAR, None)
+            else:
+                os.environ[leftovers.ENV_VAR] = self._env_before
         if self._made_token:  # An in-process caller's next Ray (another sweep, a cluster) is not handed it.
             os.environ.pop("RAY_AUTH_TOKEN", None)
             self._made_token = False
