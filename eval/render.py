@@ -119,8 +119,10 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
         return 2
     print(f"Rendering with MUJOCO_GL={backend}", flush=True)
-    interrupted = threading.Event()  # Set by SIGINT; the render's loop stops at its next step.
-    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    interrupted = threading.Event()  # Set by a stop signal; the render's loop stops at its next step.
+    stopped_by: list[int] = []
+    stops = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # Ctrl-C, `kill PID`, a closed terminal.
+    previous = {s: signal.signal(s, lambda signum, _: (stopped_by.append(signum), interrupted.set())) for s in stops}
     try:
         episodes = video.record(
             env,
@@ -134,11 +136,14 @@ def main(argv: list[str] | None = None) -> int:
             stop=interrupted.is_set,
         )
     except KeyboardInterrupt:
-        print(f"Interrupted: no video written ({out} is left as it was).", file=sys.stderr)
+        signum = stopped_by[0] if stopped_by else signal.SIGINT
+        how = "Interrupted" if signum == signal.SIGINT else f"Stopped by {signal.Signals(signum).name}"
+        print(f"{how}: no video written ({out} is left as it was).", file=sys.stderr)
         env.close()
-        return 130
+        return 128 + signum
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     for i, (episode_return, steps) in enumerate(episodes):
         print(f"episode {i}: return {episode_return:.1f} in {steps} steps")
     print(f"Wrote {out} ({env.frame_rate:g} fps, {args.width}x{args.height}) from {path}")

@@ -80,7 +80,7 @@ def test_rendering_a_checkpoint_whose_weights_do_not_fit_its_config_is_one_line(
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
-@pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("how", ["SIGINT", "SIGTERM", "SIGKILL"])
 def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
     import os
 
@@ -90,17 +90,26 @@ def test_a_stopped_render_leaves_no_partial_video(tmp_path, how):
     # Far more frames than the render reaches before the signal: ffmpeg holds back what it encodes (the file
     # stays small for most of a short render), so waiting on its size raced the render's end.
     args = [sys.executable, "eval/render.py", "--ckpt", str(run), "--out", str(out), "--episodes", "1000"]
-    partial = tmp_path / ".v.mp4.partial.mp4"
-    proc = started_until(args, root, lambda: partial.exists())
+    partials = lambda: sorted(p.name for p in tmp_path.glob(".v.mp4.partial*"))  # noqa: E731
+    proc = started_until(args, root, partials)
     time.sleep(1.0)  # Frames under way.
     assert proc.poll() is None, "the render ended before the signal: give it more episodes"
+    assert partials() == [f".v.mp4.partial-{proc.pid}.mp4"]  # Named for its writer.
     proc.send_signal(getattr(signal, how))
     _, err = wait_or_kill(proc, 120)
     assert not out.exists()  # Neither a 48-byte stub nor a partial video under the final name.
-    if how == "SIGINT":
+    if how != "SIGKILL":  # Stopped, not killed: it ends its encoder and removes its own temporary file.
         lines = [line for line in err.splitlines() if line.strip() and "Rendering" not in line]
-        assert proc.returncode == 130 and lines == [f"Interrupted: no video written ({out} is left as it was)."], err
-        assert not partial.exists()
+        said = "Interrupted" if how == "SIGINT" else f"Stopped by {how}"
+        assert proc.returncode == 128 + getattr(signal, how), err
+        assert lines == [f"{said}: no video written ({out} is left as it was)."], err
+        assert not partials()
+        return
+    # Killed: nothing could clean up; the next video to that path removes what the dead writer left.
+    time.sleep(1.0)  # Its ffmpeg, reading a pipe whose writer is gone, finishes its file and exits.
+    again = cli(RENDER, "--ckpt", str(run), "--out", str(out), "--episodes", "1")
+    assert again.returncode == 0, again.stderr
+    assert out.exists() and not partials(), partials()
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).

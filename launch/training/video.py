@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 
@@ -58,8 +59,9 @@ def record(
       Each episode's `(return, steps)`; the video holds `steps + 1` frames of it (the first
       observation, then one per control step).
 
-    The frames go to a temporary file beside `path`, renamed to `path` only once the video is whole:
-    a render killed or interrupted leaves no partial MP4 under the name asked for.
+    The frames go to a temporary file beside `path` (`.<name>.partial-<pid>.mp4`), renamed to `path` only once
+    the video is whole: a render stopped leaves no partial MP4 under the name asked for, and removes its own
+    temporary file; one SIGKILLed cannot, so the next video to `path` removes it (its writer's pid gone).
     """
     import imageio.v2 as imageio
 
@@ -67,7 +69,8 @@ def record(
         raise ValueError(f"Video size must be even for H.264, got {width}x{height}.")
     check_writable(path)
     episodes_done = []
-    partial = os.path.join(os.path.dirname(os.path.abspath(path)), f".{os.path.basename(path)}.partial.mp4")
+    partial = _partial(path, os.getpid())
+    _remove_stale_partials(path)
     writer = imageio.get_writer(
         partial, fps=env.frame_rate, codec="libx264", quality=7, pixelformat="yuv420p", macro_block_size=2
     )
@@ -100,3 +103,31 @@ def record(
         elif os.path.exists(partial):
             os.remove(partial)
     return episodes_done
+
+
+def _partial(path: str, pid: int) -> str:
+    """The temporary file a video to `path` is written to by process `pid`."""
+    return os.path.join(os.path.dirname(os.path.abspath(path)), f".{os.path.basename(path)}.partial-{pid}.mp4")
+
+
+def _remove_stale_partials(path: str) -> None:
+    """Removes the temporary files of earlier videos to `path` whose writer no longer runs (a SIGKILLed render)."""
+    import re
+
+    folder, name = os.path.split(_partial(path, 0))
+    stem = re.escape(name[: -len("0.mp4")])
+    for found in os.listdir(folder) if os.path.isdir(folder) else ():
+        match = re.fullmatch(stem + r"(\d+)\.mp4", found)
+        if match and int(match.group(1)) != os.getpid() and not _running(int(match.group(1))):
+            with contextlib.suppress(OSError):
+                os.remove(os.path.join(folder, found))
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
