@@ -10,7 +10,6 @@ evaluation steps all seeds share.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from collections import defaultdict
@@ -18,6 +17,7 @@ from collections import defaultdict
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from eval.arguments import OneLineParser  # noqa: E402
 from launch.loggers import read_rows  # noqa: E402
 from launch.training.resolve import CONFIG_JSON, read_config_json  # noqa: E402
 
@@ -80,6 +80,14 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
         config = read_config_json(run)
         if config is None:
             raise RunError(f"{run}/config.json is unreadable: rerun the run, or remove it from the folder.")
+        missing = [k for k in ("env", "seed", "agent") if k not in config] or (
+            [] if isinstance(config["agent"], dict) and "name" in config["agent"] else ["agent.name"]
+        )
+        if missing:  # A run's config names its task, seed and agent: this one is of another tool, or damaged.
+            raise RunError(
+                f"{run}/config.json has no {missing[0]!r}: it is not a run's config (damaged, or another tool's); "
+                "restore it, or remove that run from the folder."
+            )
         key = (config["env"], agent_label(config), config["seed"])
         if key in seen:  # A folder given twice, or a copy of a run: its seed would count twice.
             raise RunError(
@@ -221,7 +229,7 @@ def curves(groups):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = OneLineParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", metavar="RUN_DIR")
     parser.add_argument("--out", default="curves.png", help="the PNG to write")
     parser.add_argument("--table", help="the markdown table to write (default: next to --out, .md)")

@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import sys
@@ -18,6 +17,7 @@ import threading
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from environments import rendering  # noqa: E402
+from eval.arguments import OneLineParser  # noqa: E402
 
 
 class RenderError(ValueError):
@@ -63,14 +63,8 @@ def default_output(path: str, seed: int, group_seed: int | None = None) -> str:
     return os.path.join(folder, "videos", f"{stem}-seed{seed}.mp4")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # One line, as every other refusal: no usage block.
-        print(f"error: {message} (see --help)", file=sys.stderr)
-        sys.exit(2)
-
-
 def _args(argv):
-    parser = _Parser(description=__doc__.splitlines()[0])
+    parser = OneLineParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ckpt", required=True, help="checkpoint file, checkpoints/ folder or run workdir")
     parser.add_argument("--episodes", type=int, default=1, help="episodes in the video (>= 1)")
     parser.add_argument("--seed", type=int, default=0)

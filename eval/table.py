@@ -19,11 +19,11 @@ agent's mean on each task). Writes `<out>.md` and `<out>.png`. The machinery is
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from eval.arguments import OneLineParser  # noqa: E402
 from eval.plot import RunError, find_runs, has_rows, load_groups  # noqa: E402
 from eval.results import comparisons as cmp  # noqa: E402
 from eval.results.figures import figure  # noqa: E402
@@ -62,7 +62,7 @@ def _check_writable(out: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = OneLineParser(description=__doc__.splitlines()[0])
     parser.add_argument("dirs", nargs="+", metavar="DIR", help="sweeps' --dir, or any folders of runs")
     parser.add_argument("--steps", type=int, nargs="*", help="step budgets (default: the last evaluation)")
     parser.add_argument("--reference", help="a JSON file of published figures and normalising scores")

@@ -212,3 +212,26 @@ def test_a_non_finite_training_return_after_the_random_phase_is_refused_by_the_p
         f.write("500,3,inf\n")  # After start_steps (100): not the random phase, but the last training episode.
     with pytest.raises(RunError, match="the row at step 500 has episode_return inf"):
         episodes(str(run))
+
+
+@pytest.mark.parametrize(
+    "tool, args, said",
+    [
+        (TABLE, ["--steps", "abc"], "argument --steps: invalid int value: 'abc' (see --help)"),
+        (TABLE, ["--nosuch"], "unrecognized arguments: --nosuch"),
+        (PLOT, ["--every", "x"], "unrecognized arguments: --every x (see --help)"),
+    ],
+)
+def test_a_bad_argument_to_the_results_tools_is_one_line_not_a_usage_block(tmp_path, tool, args, said):
+    _runs(tmp_path / "runs")
+    done = cli(tool, str(tmp_path / "runs"), *args)
+    one_line_error(done, said)
+
+
+@pytest.mark.parametrize("config", [{"env": "dmc:a-run"}, {"env": "dmc:a-run", "seed": 0, "agent": "sac"}, []])
+def test_a_config_json_that_is_not_a_runs_is_refused_in_one_line(tmp_path, config):
+    run = fake_run(tmp_path / "runs", "dmc:a-run", "sac", 0, [1.0])
+    (run / "config.json").write_text(json.dumps(config))
+    done = cli(TABLE, str(tmp_path / "runs"), "--out", str(tmp_path / "t"))
+    one_line_error(done, "config.json")
+    assert not (tmp_path / "t.md").exists()
