@@ -13,6 +13,7 @@ folders (`runs/` and the like sit in the checkout, which every entry point puts 
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import importlib.machinery
 import os
@@ -105,6 +106,38 @@ def is_import_path(name: object) -> bool:
     return isinstance(name, str) and ":" in name
 
 
+def _why_not_imported(module_name: str, error: Exception, where: str) -> str:
+    """Why `module_name` failed to import, and the fix: a module missing from a package that imports is misspelt
+    (its folder is on the path already); one that raised is its own code's fault; else its folder is not on it."""
+    said = f"module {module_name!r} cannot be imported ({type(error).__name__}: {error})"
+    missing = getattr(error, "name", None) if isinstance(error, ModuleNotFoundError) else None
+    if missing != module_name and missing is not None and not module_name.startswith(missing + "."):
+        return f"{said}: it imports {missing!r}, which is not installed here; install it, or fix that import."
+    if missing is None:
+        return f"{said}: the module's own code raised it; fix the module."
+    parent, _, leaf = module_name.rpartition(".")
+    if parent:
+        try:
+            package = importlib.import_module(parent)
+        except Exception:  # noqa: BLE001 - the parent's own failure: the plain message below.
+            package = None
+        if package is not None:
+            folders = list(getattr(package, "__path__", []) or [])
+            here = sorted(
+                n[:-3] if n.endswith(".py") else n
+                for f in folders
+                for n in (os.listdir(f) if os.path.isdir(f) else [])
+                if not n.startswith("__") and (n.endswith(".py") or os.path.isdir(os.path.join(f, n)))
+            )
+            close = difflib.get_close_matches(leaf, here, n=1)
+            hint = f" (did you mean {parent}.{close[0]}?)" if close else ""
+            return f"{said}: package {parent!r} ({', '.join(folders) or 'found'}) has no module {leaf!r}{hint}."
+    return (
+        f"{said}; looked up on PYTHONPATH={where} and sys.path ({', '.join(sys.path[:3])}, ...): add its folder to "
+        "PYTHONPATH."
+    )
+
+
 def resolve(path: str, what: str) -> Any:
     """The object `module:attribute` names, imported now (`attribute` may be dotted).
 
@@ -124,10 +157,7 @@ def resolve(path: str, what: str) -> Any:
     try:
         module = importlib.import_module(module_name)
     except Exception as error:  # noqa: BLE001 - the module's own code may raise anything: one line for all.
-        raise ImportError(
-            f"{what} {path!r}: module {module_name!r} cannot be imported ({type(error).__name__}: {error}); looked "
-            f"up on PYTHONPATH={where} and sys.path ({', '.join(sys.path[:3])}, ...): add its folder to PYTHONPATH."
-        ) from None
+        raise ImportError(f"{what} {path!r}: {_why_not_imported(module_name, error, where)}") from None
     found = module
     for part in attribute.split("."):
         found = getattr(found, part, None)

@@ -86,8 +86,26 @@ def name_of(config: AgentConfig) -> str:
 
 
 def learner_class(config: AgentConfig) -> type:
-    """The learner class `config` names, imported now."""
-    return _LEARNERS.get(type(config)) or _load(type(config).LEARNER)
+    """The learner class `config` names, imported now.
+
+    Raises:
+      AgentConfigError: it is not a class, or a class that cannot be built (an abstract `update`), naming the fix.
+    """
+    import inspect
+
+    found = _LEARNERS.get(type(config)) or _load(type(config).LEARNER)
+    where = type(config).LEARNER
+    if not inspect.isclass(found):
+        raise AgentConfigError(
+            f"the learner {where} is not a class: LEARNER names a Learner subclass (docs/learner.md)."
+        )
+    if inspect.isabstract(found):
+        missing = ", ".join(sorted(found.__abstractmethods__))
+        raise AgentConfigError(
+            f"the learner {where} has no {missing}: a learner writes `update(self, batch)` from the steps of "
+            "agents/learning.py (docs/learner.md has the contract and a worked example)."
+        )
+    return found
 
 
 def presets() -> dict[str, dict[str, Any]]:

@@ -67,6 +67,11 @@ class DMCEnvironment(TaskEnvironment):
             task_kwargs["time_limit"] = float("inf")
         name = name or f"dmc:{domain}-{task}"
         self._env = (factory or all_tasks()[(domain, task)])(**task_kwargs)
+        if not callable(getattr(self._env, "observation_spec", None)):
+            raise ValueError(
+                f"{name} returned {type(self._env).__name__}, not a dm_control environment: a factory returns the "
+                "control.Environment it builds (WORKSPACE.md, 'Adding a dm_control task')."
+            )
         try:
             observation_spec = self._env.observation_spec()  # dm_control builds it from a first observation.
         except AttributeError as error:

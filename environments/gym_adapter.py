@@ -131,7 +131,18 @@ class GymEnvironment(TaskEnvironment):
         try:
             env = gymnasium.make(env_id, render_mode="rgb_array", **kwargs)
         except TypeError:  # An environment without rgb_array rendering.
-            env = gymnasium.make(env_id, **kwargs)
+            try:
+                env = gymnasium.make(env_id, **kwargs)
+            except TypeError as error:
+                if name is None:
+                    raise
+                reason = str(error).split(" was raised from")[0]
+                raise ValueError(
+                    f"env {name!r} cannot be made with no arguments ({reason}): name a function that makes it with "
+                    f"them instead, e.g. def make(render_mode=None): return {name.rpartition(':')[2]}(..., "
+                    "render_mode=render_mode) (WORKSPACE.md, 'Add code from outside')."
+                ) from None
+        _check_observations(env, name or f"gym:{env_id}")
         space = env.action_space
         if not isinstance(space, gymnasium.spaces.Box):
             env.close()
@@ -227,3 +238,22 @@ class GymEnvironment(TaskEnvironment):
             renderer.close()
         self._renderers.clear()
         self._env.close()
+
+
+def _check_observations(env, name: str) -> None:
+    """Refuses an observation space the agents cannot read as one vector, naming the fix (the env is closed)."""
+    import gymnasium
+
+    space = env.observation_space
+    if not isinstance(space, gymnasium.spaces.Box):
+        env.close()
+        raise ValueError(
+            f"{name} observes a {type(space).__name__} space; the agents read one flat vector (a Box): make it in a "
+            "function that returns gymnasium.wrappers.FlattenObservation(env)."
+        )
+    if space.dtype == np.uint8 and len(space.shape) >= 2:
+        env.close()
+        raise ValueError(
+            f"{name} observes images (uint8 {space.shape}); the agents here learn from states, not pixels: give "
+            "it a state observation, or flatten it yourself (FlattenObservation) to train on raw pixels as a vector."
+        )

@@ -46,8 +46,8 @@ def parse_name(name: str) -> tuple[str, str]:
             f"(e.g. 'dmc:walker-walk') or 'gym:<EnvId>' (e.g. 'gym:Hopper-v5').{hint} {_LIST_HINT}"
         )
     family, rest = name.split(":", 1)
-    if family not in FAMILIES and _IMPORT_PATH.match(name) and "." in family:
-        return PATH, name
+    if family not in FAMILIES and _IMPORT_PATH.match(name) and ("." in family or _importable(family)):
+        return PATH, name  # An import path, as agents and loggers take them: `mytasks:make` too.
     if family not in FAMILIES:
         raise ValueError(
             f"Task name {name!r} has unknown family {family!r}: expected one of "
@@ -124,8 +124,23 @@ def _from_path(path: str, seed: int, action_repeat: int, time_limit: int | None)
         parameters = inspect.signature(found).parameters
     except (TypeError, ValueError):
         raise ValueError(f"env {path!r} names a {type(found).__name__}, not a task factory or class.") from None
+    if _is_dm_control_task(found):
+        raise ValueError(
+            f"env {path!r} names a dm_control Task class; name a suite-style factory that builds the environment "
+            f"from it: def make(time_limit=None, random=None, environment_kwargs=None): return control.Environment("
+            f"physics, {path.rpartition(':')[2]}(random=random), time_limit=..., **(environment_kwargs or {{}})) "
+            "(WORKSPACE.md, 'Adding a dm_control task')."
+        )
     if "random" in parameters:
         from environments import dmc
+
+        takes = {n for n, p in parameters.items() if p.kind is not p.VAR_KEYWORD}
+        if not any(p.kind is p.VAR_KEYWORD for p in parameters.values()) and not {"environment_kwargs"} <= takes:
+            raise ValueError(
+                f"env {path!r}: a suite-style factory takes time_limit, random and environment_kwargs, and this one "
+                f"takes ({', '.join(parameters)}): add environment_kwargs=None and pass it to control.Environment "
+                "(WORKSPACE.md, 'Adding a dm_control task')."
+            )
 
         return dmc.DMCEnvironment(
             "", "", seed, action_repeat=action_repeat, time_limit=time_limit, factory=found, name=path
@@ -138,6 +153,27 @@ def _from_path(path: str, seed: int, action_repeat: int, time_limit: int | None)
     if env_id not in gymnasium.registry:
         gymnasium.register(id=env_id, entry_point=found)
     return gym_adapter.GymEnvironment(env_id, seed, action_repeat=action_repeat, time_limit=time_limit, name=path)
+
+
+def _importable(module: str) -> bool:
+    """Whether a top-level module of that name can be found (found, not imported: its code runs once resolved)."""
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _is_dm_control_task(found) -> bool:
+    """Whether `found` is a dm_control `Task` class (a task's logic, not a factory of its environment)."""
+    if not inspect.isclass(found):
+        return False
+    try:
+        from dm_control.rl import control
+    except ImportError:
+        return False
+    return issubclass(found, control.Task)
 
 
 @functools.cache

@@ -43,6 +43,29 @@ def _register_agents(argv: list[str], flag: str) -> None:
                 fail(str(error))
 
 
+_UNSET: dict[str, dict[str, None]] = {}
+
+
+def unset_overrides(flag: str) -> dict[str, None]:
+    """The `--<flag>.<field>=None` overrides given, as dotted fields (absl's own override values leave them out)."""
+    return dict(_UNSET.get(flag, {}))
+
+
+def _set_none(config, field: str, flag: str) -> None:
+    """Sets the dotted `field` of `config` to None, or fails in one line naming the field."""
+    *parents, leaf = field.split(".")
+    node = config
+    for part in parents:
+        node = getattr(node, part, None)
+        if node is None:
+            fail(f"bad {flag} (--{flag}.{field}): no such {flag} field: {field}")
+    if leaf not in list(node.keys()):
+        close = difflib.get_close_matches(leaf, list(node.keys()), n=1)
+        hint = f" (did you mean {flag}.{'.'.join([*parents, close[0]])}?)" if close else ""
+        fail(f"bad {flag} (--{flag}.{field}): no such {flag} field: {field}{hint}")
+    setattr(node, leaf, None)
+
+
 def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
     """A `flags_parser` for `app.run` whose config-file flag is `--<flag>` (e.g. `config`, `sweep`).
 
@@ -66,9 +89,18 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
                 hint = f" (did you mean --{close[0]}.{rest}?)" if close else ""
                 fail(f"unknown flag --{prefix} in --{key}{hint}")
         _register_agents(argv, flag)
+        # `--config.time_limit=None`: absl parses an override by its field's type, so None cannot be given as one;
+        # those are set after the file's config is built, and named by `unset_overrides` (`--show` says "flag").
+        unset = [a for a in argv[1:] if a.startswith(f"--{flag}.") and a.partition("=")[2] == "None"]
+        argv = [a for a in argv if a not in unset]
         in_file = False  # The config file itself failed (not an override): the message names the file.
+        given, sys.argv = sys.argv, [a for a in sys.argv if a not in unset]  # config_flags reads sys.argv too.
         try:
-            return flags.FLAGS(argv)
+            rest = flags.FLAGS(argv)
+            for arg in unset:
+                _set_none(flags.FLAGS[flag].value, arg[len(flag) + 3 :].partition("=")[0], flag)
+            _UNSET[flag] = {arg[len(flag) + 3 :].partition("=")[0]: None for arg in unset}
+            return rest
         except flags.Error as error:
             message = str(error)
             if "Traceback (most recent call last)" in message:  # The config file's get_config raised:
@@ -91,6 +123,8 @@ def parser_for(flag: str, example: str) -> Callable[[list[str]], list[str]]:
         except Exception as error:  # noqa: BLE001 - the file's own code raised anything else: its one line.
             in_file = True
             message = f"{type(error).__name__}: {error}"
+        finally:
+            sys.argv = given
         message = " ".join(message.replace("\\n", " ").replace("\\'", "'").replace("\n", " ").split())
         overrides = [a.split("=")[0] for a in argv[1:] if a.startswith(f"--{flag}.")]
         # The overrides the message names (a misspelt field); all of them where it names none.

@@ -11,7 +11,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from absl import app, flags  # noqa: E402
 from ml_collections import config_flags  # noqa: E402
 
-from launch.flag_errors import parser_for  # noqa: E402
+from launch.flag_errors import parser_for, unset_overrides  # noqa: E402
 
 _CONFIG = config_flags.DEFINE_config_file("config", None, "Path to a config file, e.g. configs/walker.py[:sac].")
 _SHOW = flags.DEFINE_bool("show", False, "Print the resolved config, each field's value and origin, and exit.")
@@ -52,7 +52,8 @@ def _show() -> int:
     module = load_python_file(path)
     file_config = module.get_config(parameter) if parameter else module.get_config()
     try:
-        print(describe(_CONFIG.value, file_config, config_flags.get_override_values(flags.FLAGS["config"])))
+        overrides = {**config_flags.get_override_values(flags.FLAGS["config"]), **unset_overrides("config")}
+        print(describe(_CONFIG.value, file_config, overrides))
     except ConfigError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -15,12 +15,24 @@ class Dispatcher(Logger):
         self._loggers = list(loggers)
 
     def write(self, stream: str, row: Mapping[str, Any]) -> None:
-        for logger in self._loggers:
-            logger.write(stream, row)
+        self._each(lambda logger: logger.write(stream, row))
 
     def write_video(self, path: str, step: int) -> None:
+        self._each(lambda logger: logger.write_video(path, step))
+
+    def _each(self, call) -> None:
+        """`call` on every logger; a user logger's failure (`LoggerFailed`) is raised once the others have written,
+        so the CSVs a resume reads never miss a row for it."""
+        from launch.loggers.run_loggers import LoggerFailed
+
+        failed = None
         for logger in self._loggers:
-            logger.write_video(path, step)
+            try:
+                call(logger)
+            except LoggerFailed as error:
+                failed = failed or error
+        if failed is not None:
+            raise failed
 
     def close(self) -> None:
         for logger in self._loggers:

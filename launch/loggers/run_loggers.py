@@ -33,6 +33,39 @@ class LoggerError(ValueError):
     """A logger that cannot be found or started; the message names it and the fix."""
 
 
+class LoggerFailed(LoggerError):
+    """A logger of the user's own raised while writing: the run stops with a checkpoint (`train`), naming it."""
+
+    def __init__(self, name: str, stream: str, step: int, error: BaseException):
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
+        self.name, self.stream, self.step = name, stream, step
+        super().__init__(f"logger {name!r} raised {type(error).__name__}" + (f": {reason}" if reason else ""))
+
+
+class _Owned(Logger):
+    """A logger of the user's own (an import path): what it raises while writing becomes `LoggerFailed`, naming it,
+    so the run stops with a checkpoint instead of dying with a traceback from inside it."""
+
+    def __init__(self, name: str, logger: Logger):
+        self._name, self._logger = name, logger
+        self.HANDLES_RESUME = getattr(logger, "HANDLES_RESUME", False)
+
+    def write(self, stream: str, row: Mapping[str, Any]) -> None:
+        try:
+            self._logger.write(stream, row)
+        except Exception as error:  # noqa: BLE001 - whatever the user's logger raises: named, the run checkpoints.
+            raise LoggerFailed(self._name, stream, int(row.get("step", -1)), error) from None
+
+    def write_video(self, path: str, step: int) -> None:
+        try:
+            self._logger.write_video(path, step)
+        except Exception as error:  # noqa: BLE001
+            raise LoggerFailed(self._name, "video", step, error) from None
+
+    def close(self) -> None:
+        self._logger.close()
+
+
 def logger_class(name: str) -> type[Logger]:
     """The class of a logger name: one of `LOGGERS`, or an import path `package.module:Class` of your own.
 
@@ -135,6 +168,8 @@ class RunLoggers:
                         + (f": {reason}" if reason else "")
                         + " (drop it from --config.loggers to train without it)"
                     ) from None
+                if name not in LOGGERS:  # The user's own: a failure while writing is named, not a traceback.
+                    logger = _Owned(name, logger)
                 if not getattr(logger, "HANDLES_RESUME", False):
                     logger = SkipWritten(logger, os.path.join(context.workdir, "metrics", f".{name}.written"))
                 loggers.append(logger)

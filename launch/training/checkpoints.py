@@ -163,6 +163,11 @@ def resolve(path: str) -> str:
     """
     if os.path.isdir(path):
         directory = path if os.path.basename(os.path.normpath(path)) == "checkpoints" else checkpoint_dir(path)
+        if not os.path.isdir(directory) and os.path.exists(os.path.join(path, "config.json")):
+            raise CheckpointError(
+                f"{path} is a run with no checkpoint yet (the first is written at its checkpoint_every step, or when "
+                "it is stopped): wait for it, or stop it with Ctrl-C, which writes one."
+            )
         if not os.path.isdir(directory):
             runs = sorted(n for n in os.listdir(path) if os.path.isdir(checkpoint_dir(os.path.join(path, n))))
             seeds = sorted(n for n in os.listdir(path) if re.match(r"^seeds?\d", n))

@@ -18,13 +18,14 @@ import torch
 
 import agents
 import environments
+from agents.config import AgentConfigError
 from agents.core import Actor
 from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
 from launch.loggers import LogContext, RunLoggers
 from launch.loggers.csv import ForeignMetricsFile
-from launch.loggers.run_loggers import LoggerError
+from launch.loggers.run_loggers import LoggerError, LoggerFailed
 from launch.loggers.terminal import Progress, TerminalLogger
 from launch.training import checkpoints, history, memory, resolve
 from launch.training.door import at_the_door
@@ -171,7 +172,7 @@ def setup(config) -> Run:
                 precision=cfg["precision"],
                 compile=cfg["compile"],
             )
-        except PolicyContractError as error:
+        except (PolicyContractError, AgentConfigError) as error:
             raise ConfigError(f"agent.name={cfg['agent']['name']!r}: {error}") from None
         loop = agents.EnvironmentLoop(envs, agent)
         state = RunState(cfg, agent, envs, eval_envs, loop, Schedule.start(cfg), Clock())
@@ -258,6 +259,7 @@ class _Trainer:
             saved=lambda: self.checkpoint,
         )
         self.stop_signal: str | None = None
+        self.logger_failed: LoggerFailed | None = None  # A user logger that raised: the run stops with a checkpoint.
         # Each seed's latest evaluation row; a resumed run starts from what its eval.csv holds, so a
         # rerun of a finished run (zero steps to go) reports its evaluations, not none.
         self.last_eval: list[dict[str, Any]] = (
@@ -290,7 +292,8 @@ class _Trainer:
                     should_stop=lambda: self.stop_signal is not None,
                 )
             step = state.loop.total_steps
-            if step >= cfg["num_steps"] and not (self.last_eval and self.last_eval[0]["step"] >= step):
+            done = not (self.last_eval and self.last_eval[0]["step"] >= step)
+            if step >= cfg["num_steps"] and done and self.logger_failed is None:
                 self._evaluate(step)  # The final policy is always evaluated, once (a rerun adds no row).
             if step != self.saved_step:
                 self._save()
@@ -298,6 +301,13 @@ class _Trainer:
             self.progress.close()
             for logs in self.logs:
                 logs.close()
+        if self.logger_failed is not None:
+            failed = self.logger_failed
+            raise LoggerError(
+                f"{failed} writing its {failed.stream} row of step {failed.step}: the run stopped at step "
+                f"{state.loop.total_steps} with its checkpoint {self.checkpoint} (that row is not in {failed.name!r}; "
+                "the CSVs have it). Fix the logger or drop it from --config.loggers, and rerun to resume."
+            )
         if self.stop_signal:
             print(f"Stopped by {self.stop_signal} at step {state.loop.total_steps}; checkpoint {self.checkpoint}.")
         return {
@@ -339,7 +349,8 @@ class _Trainer:
         self._check_workdirs()  # A few stat calls an episode: no row is written into a deleted folder.
         k = result["seed"]
         metrics = {name: value[k] for name, value in self.state.agent.metrics.items()}
-        self.logs[k]["train"].write(
+        self._write(
+            self.logs[k]["train"],
             {
                 "step": result["total_steps"],
                 "episode": result["total_episodes"],
@@ -348,8 +359,16 @@ class _Trainer:
                 **metrics,
                 "steps_per_second": result["steps_per_second"],
                 "wall_time": self.state.clock.elapsed(),
-            }
+            },
         )
+
+    def _write(self, stream, row: dict[str, Any]) -> None:
+        """A row to one seed's stream; a user logger that raises stops the run at the next step, with a checkpoint."""
+        try:
+            stream.write(row)
+        except LoggerFailed as error:
+            self.logger_failed = self.logger_failed or error
+            self.stop_signal = self.stop_signal or f"logger {error.name!r}"
 
     def _evaluate(self, step: int) -> None:
         envs = self.state.eval_envs
@@ -365,7 +384,7 @@ class _Trainer:
         wall_time = self.state.clock.elapsed()
         self.last_eval = [history.evaluation_row(step, seed_returns, wall_time) for seed_returns in returns]
         for logs, row in zip(self.logs, self.last_eval):
-            logs["eval"].write(row)
+            self._write(logs["eval"], row)
         self.state.schedule.next_eval = Schedule.after(step, self.cfg["eval_every"])
 
     def _check_workdirs(self) -> None:
