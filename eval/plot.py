@@ -59,11 +59,12 @@ def has_rows(seeds: list[dict]) -> list[dict]:
 def agent_label(config: dict) -> str:
     """`sspg` or `sac` for an agent's defaults; `<agent>:<variant>` for a run with a variant label (a preset,
     `sspg:official`, or a name of the user's), unless the variant already begins with the agent's name, as
-    a sweep arm such as `sac-fixed` does: then the variant alone."""
+    a sweep arm such as `sac-fixed` does, or the agent is named by an import path (`my_pkg.tqc:TQCConfig`), as a
+    sweep arm of an outside agent is: then the variant alone, as its user named it (`tqc`)."""
     variant, name = config.get("variant") or "", config["agent"]["name"]
     if not variant:
         return name
-    return variant if variant.startswith(f"{name}-") else f"{name}:{variant}"
+    return variant if variant.startswith(f"{name}-") or ":" in name else f"{name}:{variant}"
 
 
 def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
@@ -112,6 +113,7 @@ def load_groups(runs: list[str]) -> dict[tuple[str, str], list[dict]]:
                 "returns": returns,
                 "precision": config.get("precision", "float32"),
                 "random": _random_phase(run, config, warn),
+                "run": run,
             }
         )
     return dict(groups)
@@ -249,6 +251,10 @@ def main(argv: list[str] | None = None) -> int:
     except (RunError, OSError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    waiting = sorted(s["run"] for seeds in groups.values() for s in seeds if not len(s["steps"]))
+    if waiting:  # In progress: counted nowhere, and said so.
+        shown = ", ".join(waiting[:5]) + (f", and {len(waiting) - 5} more" if len(waiting) > 5 else "")
+        print(f"note: left out {len(waiting)} run(s) with no evaluation yet (before their first eval_every): {shown}")
     plot(groups, args.out)
     table = summary_table(groups)
     with open(table_path, "w") as f:

@@ -115,6 +115,17 @@ def test_plot_writes_a_png_and_a_table_with_the_right_numbers(tmp_path, capsys, 
     assert "| dmc:walker-walk | sac | 1 | 3000 | 7.0 ± 0.0 | 7.0 |" in table
     assert "| gym:Hopper-v5 | sac | 1 | 3000 | 3.0 ± 0.0 | 3.0 |" in table
     assert sorted(labels) == ["sac (n=1 seeds)", "sac (n=1 seeds)", "sspg (n=2 seeds)"]  # The table's labels.
+    assert "left out" not in capsys.readouterr().out
+
+
+def test_plot_says_which_runs_it_left_out_and_why(tmp_path, capsys):
+    from eval import plot
+
+    fake_run(tmp_path, "dmc:walker-walk", "sspg", 0, [10, 50])
+    waiting = fake_run(tmp_path, "dmc:walker-walk", "sspg", 1, [])  # Started, not yet at its first evaluation.
+    assert plot.main([str(tmp_path), "--out", str(tmp_path / "c.png")]) == 0
+    out = capsys.readouterr().out
+    assert f"note: left out 1 run(s) with no evaluation yet (before their first eval_every): {waiting}" in out
 
 
 def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
@@ -157,6 +168,8 @@ def test_render_names_the_packages_when_no_gl_backend_works(smoke_runs):
         ("sspg", "sspg-fixed", "sspg-fixed"),  # A sweep arm named after its agent.
         ("sac", "sac-fixed", "sac-fixed"),
         ("sac", "sspg-fixed", "sac:sspg-fixed"),  # Another agent's name does not pass for this one's.
+        ("mypkg.tqc:TQCConfig", "tqc", "tqc"),  # An outside agent's sweep arm: as its user named it.
+        ("mypkg.tqc:TQCConfig", "", "mypkg.tqc:TQCConfig"),  # A run of it: as it was given.
     ],
 )
 def test_runs_are_labelled_by_agent_preset_or_arm(name, variant, label):
