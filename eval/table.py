@@ -8,8 +8,8 @@ Reads every run under the folders (`config.json` and `metrics/eval.csv`, as
 the last evaluation step its runs reach), per agent: the number of seeds, the mean
 and the interquartile mean (IQM) of the evaluation returns over seeds, each with a
 95% stratified-bootstrap interval (`rliable`), and with `--baseline` each agent's
-mean minus the baseline's with a 95% bootstrap interval and the margin rule's verdict
-(`eval/results/verdicts.py`: ahead, behind, comparable or undecided), then one verdict a
+mean minus the baseline's with a 95% Welch t interval and the margin rule's verdict
+(`eval/results/verdicts.py`: ahead, comparable, behind or undecided), then one verdict a
 row at the largest budget, each checked at the two evaluations before it. A reference
 file (`--reference`, format in `eval/results/reference.py`) adds published figures as
 rows and marks, and the scores the aggregate over tasks divides by (default: the best
