@@ -260,3 +260,30 @@ def test_a_sweep_file_describes_its_study_in_at_most_20_lines_and_holds_no_measu
     assert f"--sweep=sweeps/{name}.py" in doc
     costs = re.findall(r"\d[\d.]* ?(?:h|hours?|s|seconds|ms|minutes?|steps a second)\b(?! steps)", doc)
     assert not costs, costs
+
+
+def test_the_change_between_two_studies_is_described_with_its_interval_and_no_verdict(tmp_path):
+    from eval.results.change import change_table
+
+    for seed, (old, new) in enumerate([(500.0, 900.0), (520.0, 950.0), (480.0, 1010.0)]):
+        fake_run(tmp_path / "old", "gym:Hopper-v5", "sac", seed, [old], every=1000)
+        fake_run(tmp_path / "new", "gym:Hopper-v5", "sac", seed + 5, [new], every=1000)
+    fake_run(tmp_path / "new", "gym:Ant-v5", "sac", 5, [1.0], every=1000)  # One study only: no row.
+    old, new = (load_groups(find_runs([str(tmp_path / s)])) for s in ("old", "new"))
+    said = change_table(old, new, 1000, ("sspg", "sac"), "gym100k", "gym100k_field")
+    assert "| gym:Hopper-v5 | sac | 500 ± 20 (3) | 953 ± 55 (3) | +453 [" in said, said
+    assert "Ant" not in said and "no verdict" in said
+    for word in ("ahead", "behind", "comparable", "undecided"):
+        assert word not in said
+    assert "No task has both" in change_table(old, {}, 1000, ("sac",), "a", "b")
+
+
+def test_the_field_studys_page_describes_its_change_and_re_reads_sac_parity(tmp_path):
+    """Against the committed old study and SB3 cells: fake field cells of `sac` on Hopper-v5 at 100k."""
+    for seed, value in enumerate([1100.0, 900.0, 1300.0, 1000.0, 1200.0]):
+        fake_run(tmp_path, "gym:Hopper-v5", "sac", seed + 5, [value], every=100_000)
+    groups = load_groups(find_runs([str(tmp_path)]))
+    text = "\n".join(gym._field_sections(groups, 100_000, "gym100k_field"))
+    assert "| gym:Hopper-v5 | sac | " in text and "gym100k_field - gym100k" in text, text
+    assert "| gym:Hopper-v5 | sac | 556 ± 231 (5) | 1100 ± 158 (5) | +544 [+249, +839] |" in text, text
+    assert "| Hopper-v5 | sac - sb3-sac | 5, 5 |" in text.split("re-read")[1], text  # SB3's committed cells.

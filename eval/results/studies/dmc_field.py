@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 
 from eval.results import comparisons as cmp
+from eval.results.change import change_table
 from eval.results.page import RESULTS, Study, campaign, cells_status, costs_table, study_cells
 from eval.results.published import against_references
 from eval.results.reading import study_reading
@@ -25,6 +26,12 @@ PROTOCOL = """\
 - Verdicts: the rule of [verdicts](verdicts.md), declared below before the first cell.
 - Run: `python launch/sweep.py --sweep=sweeps/dmc100k_field.py --dir=benchmarks/results/dmc100k_field`.
 """
+
+
+def _old_groups():
+    from eval.plot import find_runs, load_groups
+
+    return load_groups(find_runs([os.path.join(RESULTS, "dmc100k")]))
 
 
 def build() -> Study:
@@ -58,6 +65,8 @@ def build() -> Study:
         ),
         "## Our SAC against published SAC\n",
         against_references(results(groups, [STEP], "sac"), "sac", reference.published),
+        "## The change from the old study (`dmc100k`: updates through the random phase, mostly bfloat16)\n",
+        change_table(_old_groups(), groups, STEP, ("sspg", "sac"), "dmc100k", NAME),
         "## Each task\n",
         tables,
     ]

@@ -129,6 +129,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         "A claim against a weaker SAC than the field's says less; the SAC parity study "
         "([sac_parity](sac_parity.md)) measures a peer on this protocol.\n",
         against_references(results(groups, [step], BASELINE), BASELINE, reference.published),
+        *(_field_sections(groups, step, name) if field else []),
         "## The paper's metric: the last training episode\n",
         f"Each seed's last training episode ending by {budget} (mean ± sample standard deviation over seeds, ddof 1, "
         "their number in brackets), beside the paper's Table 1 (Gym **v2**, at a budget it does not state, ± as "
@@ -141,6 +142,30 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         learners_table(learner_stats([directory], step), step),
     ]
     return Study(name, title, claim, "\n".join(body), f"{name}.png")
+
+
+def _field_sections(groups, step: int, name: str) -> list[str]:
+    """A field's-protocol study's own sections: its change from the old protocol's study, and SAC parity re-read."""
+    from eval.plot import load_groups
+    from eval.results.change import change_table
+    from eval.results.studies import sac_parity
+
+    old = load_groups(find_runs([os.path.join(RESULTS, "gym100k")]))
+    peers = [p for p in sac_parity._peer_cells() if os.path.exists(os.path.join(p, "cell.json"))]
+    peer = load_groups(find_runs(peers)) if peers else {}
+    both = {**groups, **peer}
+    parity = [r for e in sac_parity.PEER_TASKS if (r := cmp.comparison(both, e, "sac", sac_parity.PEER, step))]
+    return [
+        "## The change from the paper's Algorithm 1 protocol (`gym100k`)\n",
+        "The same arms and tasks under the protocol the earlier study ran (updates through the random phase, seeds "
+        "0-4) and under this one (none before it ends, seeds 5-9).\n",
+        change_table(old, groups, step, ("sspg", "sac"), "gym100k", name),
+        "## SAC parity, re-read under the new default\n",
+        f"Our `sac` as it now ships against Stable-Baselines3's SAC on our protocol (`{sac_parity.PEER}`, whose "
+        "`learning_starts` this protocol now matches; [sac_parity](sac_parity.md)), SB3's mean the margin's "
+        "baseline:\n",
+        cmp.table(parity) or "No task has both yet.\n",
+    ]
 
 
 def _label(row: cmp.Comparison, note: str) -> cmp.Comparison:

@@ -1,0 +1,45 @@
+"""The change between two studies of one task and arm, described, not tested.
+
+Two studies differ in more than the one setting that sets them apart (their seeds, their code's commit, on DMC
+their precision), so the difference of their means is a description of how far a number moved, with a Welch
+interval for its scale, and no verdict word.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eval.results.stats import MIN_SEEDS, at, mean_difference
+
+
+def _shown(x: np.ndarray) -> str:
+    spread = f" ± {x.std(ddof=1):.0f}" if len(x) > 1 else ""
+    return f"{x.mean():.0f}{spread} ({len(x)})"
+
+
+def change_table(old, new, step: int, arms: tuple[str, ...], old_name: str, new_name: str) -> str:
+    """A row per task and arm both studies have at `step` (`{(env, arm): seeds}` as `eval.plot.load_groups`):
+    each study's mean ± sample std (seeds), and `new - old` with its 95% Welch interval; a sentence where none has."""
+    lines = [
+        f"| task | arm | {old_name} | {new_name} | {new_name} - {old_name} [95% Welch] | precisions |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env in sorted({e for e, _ in new}):
+        for arm in arms:
+            a, b = at(new.get((env, arm), []), step), at(old.get((env, arm), []), step)
+            if min(len(a), len(b)) < MIN_SEEDS:
+                continue
+            d, low, high = mean_difference(a, b)
+            kinds = [sorted({s.get("precision", "float32") for s in g.get((env, arm), [])}) for g in (old, new)]
+            precisions = " / ".join("+".join(k) for k in kinds)
+            lines.append(
+                f"| {env} | {arm} | {_shown(b)} | {_shown(a)} | {d:+.0f} [{low:+.0f}, {high:+.0f}] | {precisions} |"
+            )
+    if len(lines) == 2:
+        return f"No task has both studies' cells at {step // 1000}k yet.\n"
+    return (
+        f"Mean ± sample standard deviation over seeds (their number), at {step // 1000}k; a description of two "
+        "studies, which differ in their seeds and code as well, so no verdict is read from it:\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
