@@ -157,21 +157,28 @@ def test_the_arm_ahead_on_both_tasks_is_read_against_sb3_by_the_margin(tmp_path,
 @pytest.mark.parametrize(
     "v4, said",
     [
-        ([600, 650, 700, 750, 800], "ours below it on v4 too, so the version between v4 and v5 does not close the gap"),
-        ([700, 1000, 1300, 1100, 1400], "within our mean's interval on v4, so on v4 the gap is not shown"),
-        ([1500, 1510, 1520, 1530, 1540], "ours above it on v4"),
+        ([600, 650, 700, 750, 800], "ours below it: ours - theirs -403 [-686, -120] (two-sample Welch), on v4 too, so"),
+        (
+            [700, 1000, 1300, 1100, 1400],
+            "cannot tell apart: ours - theirs -3 [-384, +378] (two-sample Welch), so on v4",
+        ),
+        ([1500, 1510, 1520, 1530, 1540], "ours above it: ours - theirs +417 [+139, +695] (two-sample Welch), on v4"),
     ],
 )
-def test_hopper_v4_is_read_against_simbav2s_figure_as_a_difference_from_a_fixed_point(v4, said):
+def test_hopper_v4_is_read_against_simbav2s_ten_seeds_two_sample(v4, said):
     import numpy as np
 
     from eval.results.reference import Published
     from eval.results.studies import sac_parity
 
-    simba = Published("sac v4", "SimbaV2", sac_parity.STEP, {"gym:Hopper-v5": (1103.0, None)})
+    spread = "sample std over its 10 seeds (ddof 1)"
+    simba = Published("sac v4", "SimbaV2", sac_parity.STEP, {"gym:Hopper-v5": (1103.0, 388.0)}, spread, seeds=10)
     text = sac_parity._v4_line(np.array(v4, float), simba, np.array([500.0, 510, 520, 530, 540]))
-    assert said in text and "ours - it" in text and "our `sac` on v4 minus on v5" in text
+    assert said in text and "1103 ± 388 (10 seeds, sample std" in text and "our `sac` on v4 minus on v5" in text, text
     assert sac_parity._v4_line(np.array([]), simba) == "The Hopper-v4 cell has not reached 100k yet.\n"
+    fixed = Published("sac v4", "SimbaV2", sac_parity.STEP, {"gym:Hopper-v5": (1103.0, None)})  # No spread given:
+    below = np.array([600.0, 650, 700, 750, 800])  # a fixed point, held against our mean's interval.
+    assert "SimbaV2's v4 SAC 1103; ours below it, on v4 too" in sac_parity._v4_line(below, fixed)
 
 
 @pytest.mark.parametrize("control", [True, False])

@@ -233,3 +233,18 @@ def test_the_vectorised_welch_of_the_simulations_is_the_tables_welch_row_by_row(
         (a[0].var(ddof=1) / 5) ** 2 / 4 + (b[0].var(ddof=1) / 5) ** 2 / 4
     )
     assert df[0] == pytest.approx(hand)
+
+
+def test_a_published_mean_with_its_spread_is_compared_two_sample_as_scipy_does():
+    from scipy import stats as sp
+
+    from eval.results.published import where
+    from eval.results.stats import welch_summary
+
+    ours = np.array([556.0, 300.0, 820.0, 410.0, 695.0])
+    d, se, df = welch_summary(ours, 1103.0, 388.0, 10)
+    t, _ = sp.ttest_ind_from_stats(ours.mean(), ours.std(ddof=1), 5, 1103.0, 388.0, 10, equal_var=False)
+    assert d == pytest.approx(ours.mean() - 1103.0) and d / se == pytest.approx(t)
+    said = where(ours, 1103.0, single=False, spread=388.0, seeds=10)
+    assert said.startswith("ours below it: ours - theirs -547 [") and "(two-sample Welch)" in said, said
+    assert where(ours, 1103.0, single=False) == "ours below it"  # Without its spread: a fixed point, one-sample.

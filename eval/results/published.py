@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from eval.results.reference import Published
-from eval.results.stats import MIN_SEEDS, mean_difference
+from eval.results.stats import MIN_SEEDS, mean_difference, t_quantile, welch_summary
 from eval.results.tables import TaskResult
 
 
@@ -21,10 +21,21 @@ def held(tasks: list[TaskResult], baseline: str, published: Published):
             yield task, task.scores[baseline], published.scores[task.env][0]
 
 
-def where(ours: np.ndarray, theirs: float, single: bool) -> str:
-    """Where a reference figure stands against our seeds: for a mean, `below`, `above` or `within` our mean's
+def two_sample(published: Published) -> bool:
+    """Whether a set's figures come with the sample standard deviation over their seeds, for a two-sample test."""
+    return bool(published.seeds and published.seeds > 1 and published.spread.startswith("sample std"))
+
+
+def where(ours: np.ndarray, theirs: float, single: bool, spread: float | None = None, seeds: int | None = None) -> str:
+    """Where a reference figure stands against our seeds: for a mean with its sample spread over `seeds`, a
+    two-sample Welch interval of `ours - theirs`; for a mean alone, `below`, `above` or `within` our mean's
     interval; for a single run, its place among our seeds."""
     n = len(ours)
+    if spread is not None and seeds and seeds > 1 and n >= MIN_SEEDS:
+        d, se, df = welch_summary(ours, theirs, spread, seeds)
+        half = t_quantile(df) * se
+        said = "ours above it" if d - half > 0 else "ours below it" if d + half < 0 else "cannot tell apart"
+        return f"{said}: ours - theirs {d:+.0f} [{d - half:+.0f}, {d + half:+.0f}] (two-sample Welch)"
     if single:
         above = int((ours > theirs).sum())
         if 0 < above < n or n < MIN_SEEDS:
@@ -39,6 +50,12 @@ def where(ours: np.ndarray, theirs: float, single: bool) -> str:
     return "within our mean's interval"
 
 
+def spread_of(published: Published, env: str) -> tuple[float | None, int | None]:
+    """A figure's sample spread and seed count where the set gives them for a two-sample test, else (None, None)."""
+    spread = published.scores[env][1]
+    return (spread, published.seeds) if two_sample(published) and spread is not None else (None, None)
+
+
 def against_references(tasks: list[TaskResult], baseline: str, sets: tuple[Published, ...]) -> str:
     """A markdown table: each reference figure at a table's budget beside our `baseline`'s mean, and where it stands."""
     lines = []
@@ -49,7 +66,7 @@ def against_references(tasks: list[TaskResult], baseline: str, sets: tuple[Publi
             lines.append(
                 f"| {task.env.split(':')[-1]} | {task.step // 1000}k | {ours.mean():.0f} ({len(ours)} seeds) | "
                 f"{theirs:.0f} | {published.agent}, {published.kind}: {published.source} ({runs}) | "
-                f"{where(ours, theirs, single)} |"
+                f"{where(ours, theirs, single, *spread_of(published, task.env))} |"
             )
     if not lines:
         return ""

@@ -77,6 +77,19 @@ def welch_rows(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     """`welch` for each row of `[rows, n]` arrays at once (a simulation's studies): differences, standard errors
     and degrees of freedom, each `[rows]`."""
     (ma, va, na), (mb, vb, nb) = _row_moments(a), _row_moments(b)
+    return _welch(ma, va, na, mb, vb, nb)
+
+
+def welch_summary(a: np.ndarray, mean: float, sd: float, n: int) -> tuple[float, float, float]:
+    """`welch` of our seeds `a` against a published mean with its sample standard deviation over its `n` seeds: the
+    two-sample comparison where a source gives its spread (a figure without one is `welch(a, [mean])`)."""
+    (ma, va, na) = _row_moments(np.asarray(a, float)[None])
+    d, se, df = _welch(ma, va, na, np.array([float(mean)]), np.array([float(sd) ** 2 / n]), int(n))
+    return float(d[0]), float(se[0]), float(df[0])
+
+
+def _welch(ma, va, na: int, mb, vb, nb: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Difference, standard error and Welch-Satterthwaite df from each side's means and variances of the mean."""
     total = va + vb
     tail = sum(v * v / (n - 1) for v, n in ((va, na), (vb, nb)) if n > 1)
     df = np.divide(total * total, tail, out=np.full(total.shape, np.inf), where=tail > 0)

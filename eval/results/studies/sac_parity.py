@@ -20,7 +20,7 @@ from eval.plot import find_runs, load_groups
 from eval.results import comparisons as cmp
 from eval.results.figures import figure
 from eval.results.page import PAGES, RESULTS, Study, cells_status, costs_table, machines_table, study_cells
-from eval.results.published import where
+from eval.results.published import spread_of, where
 from eval.results.reading import study_reading
 from eval.results.reference import load_reference
 from eval.results.stats import at, mean_difference
@@ -126,20 +126,21 @@ def build() -> Study:
 
 
 def _v4_line(v4: np.ndarray, simba, v5: np.ndarray | None = None) -> str:
-    """`sac` on Hopper-v4 against SimbaV2's v4 figure (a fixed point), and against our `sac` on Hopper-v5."""
+    """`sac` on Hopper-v4 against SimbaV2's v4 figure (two-sample, from its 10 seeds' spread), and against our `sac`
+    on Hopper-v5."""
     if not len(v4):
         return "The Hopper-v4 cell has not reached 100k yet.\n"
     ours = f"our `sac` on Hopper-v4 at 100k: {v4.mean():.0f} over {len(v4)} seeds"
     if simba is None:
         return ours + ".\n"
-    figure_ = simba.scores[V5][0]
-    gap, low, high = mean_difference(v4, np.array([figure_]))
-    place = where(v4, figure_, single=False)
-    said = f"{ours}; SimbaV2's v4 SAC {figure_:.0f} (mean of 10 seeds); ours - it {gap:+.0f} [{low:+.0f}, {high:+.0f}]"
+    figure_, spread = simba.scores[V5]
+    place = where(v4, figure_, False, *spread_of(simba, V5))
+    shown = f"{figure_:.0f} ± {spread:.0f} ({simba.seeds} seeds, {simba.spread})" if spread else f"{figure_:.0f}"
+    said = f"{ours}; SimbaV2's v4 SAC {shown}; {place}"
     said += {
-        "ours below it": ": ours below it on v4 too, so the version between v4 and v5 does not close the gap",
-        "ours above it": ": ours above it on v4",
-    }.get(place, ": within our mean's interval on v4, so on v4 the gap is not shown")
+        "ours below it": ", on v4 too, so the version between v4 and v5 does not close the gap",
+        "ours above it": ", on v4",
+    }.get(place.split(":")[0], ", so on v4 the gap is not shown")
     if v5 is not None and len(v5):
         d, lo, hi = mean_difference(v4, v5)
         said += f"; our `sac` on v4 minus on v5 {d:+.0f} [{lo:+.0f}, {hi:+.0f}]"
@@ -176,7 +177,7 @@ def _second_task(hopper, walker, simba, groups) -> str:
             values = at(groups.get((env, hopper.arm), []), STEP)
             if env in simba.scores and len(values):
                 figure_ = simba.scores[env][0]
-                place = where(values, figure_, single=False)
+                place = where(values, figure_, False, *spread_of(simba, env))
                 against.append(f"{env.split(':')[-1]} {values.mean():.0f} against {figure_:.0f} ({place})")
         said += "; its means against SimbaV2's v4 SAC: " + ", ".join(against)
     if both:
