@@ -61,6 +61,7 @@ def test_a_workdir_that_is_a_file_is_refused(tmp_path):
     one_line_error(cli(RUN, f"--config={SMOKE}", f"--config.workdir={blocker}"), "is a file")
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_read_only_workdir_is_refused_before_anything_is_built(tmp_path):
     with small_tmpfs(str(tmp_path / "ro"), "ro,size=1m") as ro:
         done = cli(RUN, f"--config={SMOKE}", f"--config.workdir={ro}/run")

@@ -184,6 +184,7 @@ def test_a_relative_workdir_resumes_from_a_relative_checkpoint(tmp_path, monkeyp
     assert summary["checkpoint"] == os.path.join("run", "checkpoints", "ckpt-400.pt")
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_corrupt_checkpoint_names_the_file_and_the_previous_one(tmp_path):
     summary = train(smoke_config(tmp_path, num_steps=400))
     latest = os.path.realpath(os.path.join(summary["workdir"], "checkpoints", "latest"))

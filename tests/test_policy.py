@@ -38,6 +38,7 @@ def _as_logged(value: float) -> str:
     return _format(float(value))
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_loaded_policy_reproduces_the_logged_evaluation_in_a_plain_dm_control_loop(tmp_path):
     from dm_control import suite
 
@@ -57,6 +58,7 @@ def test_a_loaded_policy_reproduces_the_logged_evaluation_in_a_plain_dm_control_
     assert _as_logged(np.std(returns)) == logged["eval_return_std"]  # Each episode, not only their mean.
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_loaded_policy_reproduces_the_logged_evaluation_in_a_plain_gymnasium_loop(tmp_path):
     import gymnasium
 

@@ -127,6 +127,7 @@ def test_a_json_that_is_not_a_reference_set_is_refused_not_ignored(tmp_path, cap
     assert "is not a reference file" in err and "expected" in err
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_two_seed_interval_says_it_spans_its_two_values(tmp_path):
     groups = load_groups(find_runs([str(_runs(tmp_path / "runs", seeds=2))]))
     text = tables.tables(groups, [2000])

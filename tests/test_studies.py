@@ -204,6 +204,7 @@ def test_the_dmc_headline_says_which_rows_cross_precisions_and_what_the_clean_co
     assert "crosses precisions" not in dmc100k._headline(overall[:1], [same], [eager])
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_the_tables_aggregate_leaves_an_unscored_task_out(tmp_path):
     from eval.results.reference import Reference
     from eval.results.tables import tables
@@ -216,6 +217,7 @@ def test_the_tables_aggregate_leaves_an_unscored_task_out(tmp_path):
     assert "Left out of the aggregate: the reference has no normalising score for gym:Reacher-v5." in text
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_the_tables_aggregate_leaves_out_a_task_some_agents_have_not_run_rather_than_those_agents(tmp_path):
     from eval.results.reference import Reference
     from eval.results.tables import tables

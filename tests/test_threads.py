@@ -2,12 +2,15 @@
 
 import os
 
+import pytest
+
 import torch
 
 from launch.training.train import train
 from tests.fakes import smoke_config
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_resume_with_another_thread_count_says_it_is_not_bit_for_bit(tmp_path, capsys):
     train(smoke_config(tmp_path, num_steps=200, checkpoint_every=200, eval_every=200, threads=1))
     capsys.readouterr()

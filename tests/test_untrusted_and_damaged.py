@@ -65,6 +65,7 @@ def foreign(tmp_path_factory):
     return workdir, env, marker
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize(
     "entry",
     [
