@@ -16,6 +16,8 @@ import shutil
 import tempfile
 import time
 
+from launch.pids import running
+
 DRIVER_FILE = "driver.pid"
 ENV_VAR = "SWEEP_RAY_DIR"  # The private folder, in the environment of every process the sweep's Ray starts.
 PREFIX = "sweep-ray-"
@@ -28,16 +30,6 @@ def _folders() -> list[str]:
     return sorted({d for d in found if os.path.isdir(d) and os.stat(d).st_uid == os.getuid()})
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def orphans() -> list[str]:
     """This user's sweep-Ray folders whose driver is no longer running."""
     out = []
@@ -47,7 +39,7 @@ def orphans() -> list[str]:
                 pid = int(f.read().strip())
         except (OSError, ValueError):
             continue  # Written by a Ray still starting, or an older driver: not judged.
-        if not _alive(pid):
+        if not running(pid):
             out.append(folder)
     return out
 

@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from agents.core import Actor
+from launch.pids import running
 
 
 def check_writable(path: str) -> None:
@@ -118,16 +119,6 @@ def _remove_stale_partials(path: str) -> None:
     stem = re.escape(name[: -len("0.mp4")])
     for found in os.listdir(folder) if os.path.isdir(folder) else ():
         match = re.fullmatch(stem + r"(\d+)\.mp4", found)
-        if match and int(match.group(1)) != os.getpid() and not _running(int(match.group(1))):
+        if match and int(match.group(1)) != os.getpid() and not running(int(match.group(1))):
             with contextlib.suppress(OSError):
                 os.remove(os.path.join(folder, found))
-
-
-def _running(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
