@@ -60,11 +60,11 @@ PROTOCOL = """\
 
 
 def _groups():
-    """Our `sac` on the peer's tasks from gym100k, and every cell of this study."""
-    dirs = [os.path.join(RESULTS, n) for n in ("gym100k", NAME) if os.path.isdir(os.path.join(RESULTS, n))]
-    groups = load_groups(find_runs(dirs))
+    """Our `sac` on the peer's tasks from gym100k (its other arms are that study's), and every cell of this study."""
+    gym = load_groups(find_runs([os.path.join(RESULTS, "gym100k")]))
+    mine = load_groups(find_runs([os.path.join(RESULTS, NAME)])) if os.path.isdir(os.path.join(RESULTS, NAME)) else {}
     wanted = {*PEER_TASKS, V4}
-    return {(e, a): s for (e, a), s in groups.items() if e in wanted and (a != "sspg" and not a.startswith("sspg-"))}
+    return {**{(e, a): s for (e, a), s in gym.items() if e in wanted and a == "sac"}, **mine}
 
 
 def _peer_cells() -> list[str]:
