@@ -292,8 +292,8 @@ class _Trainer:
                     should_stop=lambda: self.stop_signal is not None,
                 )
             step = state.loop.total_steps
-            done = not (self.last_eval and self.last_eval[0]["step"] >= step)
-            if step >= cfg["num_steps"] and done and self.logger_failed is None:
+            unevaluated = not (self.last_eval and self.last_eval[0]["step"] >= step)
+            if step >= cfg["num_steps"] and unevaluated and self.logger_failed is None:
                 self._evaluate(step)  # The final policy is always evaluated, once (a rerun adds no row).
             if step != self.saved_step:
                 self._save()
