@@ -39,6 +39,16 @@ class LogContext:
     warn: Callable[[str], None] = print
 
 
+class LoggerFailed(RuntimeError):
+    """A logger of the user's own raised while writing: the run stops with a checkpoint
+    (`launch.training.train`) and names it."""
+
+    def __init__(self, name: str, stream: str, step: int, error: BaseException):
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
+        self.name, self.stream, self.step = name, stream, step
+        super().__init__(f"logger {name!r} raised {type(error).__name__}" + (f": {reason}" if reason else ""))
+
+
 class Logger(abc.ABC):
     """Where one seed's rows go.
 

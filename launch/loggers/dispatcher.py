@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from launch.loggers.base import Logger
+from launch.loggers.base import Logger, LoggerFailed
 
 
 class Dispatcher(Logger):
@@ -23,8 +23,6 @@ class Dispatcher(Logger):
     def _each(self, call) -> None:
         """`call` on every logger; a user logger's failure (`LoggerFailed`) is raised once the others have written,
         so the CSVs a resume reads never miss a row for it."""
-        from launch.loggers.run_loggers import LoggerFailed
-
         failed = None
         for logger in self._loggers:
             try:

@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import import_paths
-from launch.loggers.base import STREAMS, LogContext, Logger
+from launch.loggers.base import STREAMS, LogContext, Logger, LoggerFailed
 from launch.loggers.csv import ForeignMetricsFile
 from launch.loggers.dispatcher import Dispatcher
 
@@ -31,15 +31,6 @@ REQUIRED = ("csv",)  # Tables, plots, sweeps and resume read the CSV files.
 
 class LoggerError(ValueError):
     """A logger that cannot be found or started; the message names it and the fix."""
-
-
-class LoggerFailed(LoggerError):
-    """A logger of the user's own raised while writing: the run stops with a checkpoint (`train`), naming it."""
-
-    def __init__(self, name: str, stream: str, step: int, error: BaseException):
-        reason = str(error).strip().splitlines()[0] if str(error).strip() else ""
-        self.name, self.stream, self.step = name, stream, step
-        super().__init__(f"logger {name!r} raised {type(error).__name__}" + (f": {reason}" if reason else ""))
 
 
 class _Owned(Logger):

@@ -24,8 +24,9 @@ from agents.learning import PolicyContractError
 from agents.loop import ReplayMismatch
 from environments import rendering
 from launch.loggers import LogContext, RunLoggers
+from launch.loggers.base import LoggerFailed
 from launch.loggers.csv import ForeignMetricsFile
-from launch.loggers.run_loggers import LoggerError, LoggerFailed
+from launch.loggers.run_loggers import LoggerError
 from launch.loggers.terminal import Progress, TerminalLogger
 from launch.training import checkpoints, history, memory, resolve
 from launch.training.door import at_the_door
