@@ -7,7 +7,8 @@ is the training steps between the end of the episode at `FROM` and the one at `T
 (`wall_time` in train.csv), so start-up and the first update's compile are outside it. The four conditions run in
 paired rounds, each round in a fresh random order, so a machine's drift falls on all four alike; the ratios are
 read within a round. The load is one process spinning a float32 matmul at one thread (a CPU-bound neighbour: a
-test run, another seed, another user's job). Run it on an otherwise idle machine.
+test run, another seed, another user's job). Its last line says which count `threads=0`, the default since
+this measurement (launch/training/threads.py), takes in either case. Run it on an otherwise idle machine.
 """
 
 from __future__ import annotations
@@ -23,8 +24,31 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)  # The project's packages, for `launch.sweeping.machine.cpu`.
 FROM, TO = 3000, 6000  # Episode ends (walker-walk's are 1000 steps): the window the rate is read over.
 LOAD = "import torch\ntorch.set_num_threads(1)\nx = torch.randn(512, 512)\nwhile True:\n    x = (x @ x).tanh()\n"
+
+
+def _torch_default() -> int:
+    import torch
+
+    return torch.get_num_threads()
+
+
+def _chosen(loaded: bool) -> int:
+    """The count `threads=0` takes here, alone or beside the neighbour (launch/training/threads.py)."""
+    import torch
+
+    from launch.training import threads
+
+    neighbour = subprocess.Popen([sys.executable, "-c", LOAD]) if loaded else None
+    try:
+        time.sleep(1.0 if loaded else 0.0)  # The neighbour past its start-up, holding its core.
+        return threads.choose(0, torch.get_num_threads())
+    finally:
+        if neighbour is not None:
+            neighbour.kill()
+            neighbour.wait()
 
 
 def _rate(threads: int, loaded: bool, folder: str) -> float:
@@ -34,7 +58,8 @@ def _rate(threads: int, loaded: bool, folder: str) -> float:
     try:
         args = [sys.executable, "launch/run.py", "--config=configs/walker.py", f"--config.workdir={workdir}"]
         args += [f"--config.num_steps={TO}", "--config.start_steps=2000", "--config.eval_every=1000000"]
-        args += [f"--config.threads={threads}", "--config.progress=False", "--config.loggers=('csv',)"]
+        count = threads or _torch_default()  # Named: `threads=0` now takes the cores free, not torch's count.
+        args += [f"--config.threads={count}", "--config.progress=False", "--config.loggers=('csv',)"]
         env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
         subprocess.run(args, cwd=ROOT, env=env, check=True, capture_output=True, text=True)
     finally:
@@ -84,6 +109,10 @@ def main() -> int:
     alone = statistics.median(a / b for a, b in zip(rates[0, True], rates[0, False]))
     head.append("")
     head.append(f"The default under load keeps {alone:.2f} of its rate alone (median over rounds).")
+    head.append(
+        f"`threads=0` (the cores free at a run's start) takes {_chosen(False)} thread(s) alone and {_chosen(True)} "
+        "beside the CPU-bound process."
+    )
     text = "\n".join(head + ["", "Each trial:", *lines]) + "\n"
     with open(args.out, "w") as f:
         f.write(text)

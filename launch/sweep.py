@@ -132,7 +132,8 @@ def _sweep(cells, directory: str, lock=None) -> int:
     for note in checks.time_limit_notes(todo):
         print(note, flush=True)
     for cell in todo:
-        cell.config["threads"] = _THREADS.value or cell.config["threads"] or 1  # torch's default: every core.
+        # Ray reserves a count of CPUs a cell, so 0 (the cores free at a run's start) runs as 1.
+        cell.config["threads"] = _THREADS.value or cell.config["threads"] or 1
     threads = max(c.config["threads"] for c in todo)
     try:
         session = _start_ray(threads)

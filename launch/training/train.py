@@ -28,7 +28,7 @@ from launch.loggers.base import LoggerFailed
 from launch.loggers.csv import ForeignMetricsFile
 from launch.loggers.run_loggers import LoggerError
 from launch.loggers.terminal import Progress, TerminalLogger
-from launch.training import checkpoints, history, memory, resolve
+from launch.training import checkpoints, history, memory, resolve, threads
 from launch.training.door import at_the_door
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError
@@ -124,6 +124,8 @@ def setup(config) -> Run:
         previous = saved if saved is not None else (checkpoints.saved_config(latest) if latest else None)
         if previous is not None:  # Unset agent fields keep the run's own values (a default may have changed).
             cfg = resolve.resolve_config({**_as_dict(config), "workdir": workdir}, saved=previous)
+        # 0: the cores free now (launch/training/threads.py); config.json records the count the run took.
+        cfg["threads"] = threads.choose(cfg["threads"], torch.get_num_threads())
         for line in resolve.warnings(cfg, fresh=saved is None):
             print(line, flush=True)
         if saved is not None:
@@ -160,8 +162,7 @@ def setup(config) -> Run:
                     memory.check(cfg, envs[0], memory.resident() - before)
         except ValueError as error:
             raise ConfigError(str(error)) from None
-        if cfg["threads"] > 0:
-            torch.set_num_threads(cfg["threads"])
+        torch.set_num_threads(cfg["threads"])
         torch.manual_seed(cfg["seed"])
         try:
             agent = agents.make_agent(
@@ -210,7 +211,7 @@ def train(config) -> dict[str, Any]:
       A summary: workdir, steps, episodes (per seed), the last checkpoint, the last evaluation (a row per
       seed), whether it was interrupted, and the run's wall time (carried over resumes).
     """
-    threads = torch.get_num_threads()  # A run's `threads` is its own: an in-process caller gets its count back.
+    callers = torch.get_num_threads()  # A run's `threads` is its own: an in-process caller gets its count back.
     try:
         run = setup(config)
         try:
@@ -218,7 +219,7 @@ def train(config) -> dict[str, Any]:
         finally:
             run.close()
     finally:
-        torch.set_num_threads(threads)
+        torch.set_num_threads(callers)
 
 
 class _Trainer:
