@@ -74,11 +74,27 @@ def _learning(name: str, heading: str, text: str, first_at: tuple | None = None)
     return [f"{heading}\n", f"{text}\n", bars_table(root), curves]
 
 
+# The runs of the defaults a user runs: their folder leads the page and gives its headline.
+FIELD = "learn_field"
+
+
 def build() -> Study:
     parts: list[str] = []
     parts += _learning(
-        "learn",
+        FIELD,
         "## Does it learn?",
+        "SSPG and SAC as shipped (alpha learned, the compiled update, float32) under the field's protocol, the "
+        "default since the protocol issue: no update before the uniform-random phase ends (`agent.min_replay` "
+        "unset is `start_steps`: 1000 random steps on InvertedPendulum-v5, 5000 on cartpole-swingup). 3 seeds "
+        "trained as one group, one thread, on the AMD EPYC; lr 1e-3 for actor and critic, as every run below; "
+        "deterministic evaluation (`tanh(mu)`, 5 episodes) on a separate environment. Regenerate: "
+        "`bash benchmarks/run_learning_field.sh`, then this script. Logs: `benchmarks/results/learn_field/`; "
+        "each run's resolved config is its `config.json`.",
+    )
+    old_heading = "### Under Algorithm 1's protocol: updates from the first batch on" if parts else "## Does it learn?"
+    parts += _learning(
+        "learn",
+        old_heading,
         "SSPG with its defaults at the time (the sample entropy of the tanh policy, eq. 15, reparameterised "
         "eq. 14, N = 1, alpha fixed at 0.2; the default now learns alpha) and SAC (learned alpha), 3 seeds "
         "each, deterministic evaluation (`tanh(mu)`, "
@@ -164,11 +180,12 @@ def build() -> Study:
 
 
 def _headline() -> str:
-    """Which bars each agent meets, from the first learning folder's table."""
-    root = os.path.join(RESULTS, "learn")
-    if not os.path.isdir(root):
-        return "No learning runs yet.\n"
-    return bars_table(root)
+    """Which bars each agent meets, from the table of the defaults' runs (the oldest runs until they exist)."""
+    for name in (FIELD, "learn"):
+        root = os.path.join(RESULTS, name)
+        if os.path.isdir(root):
+            return bars_table(root)
+    return "No learning runs yet.\n"
 
 
 if __name__ == "__main__":
