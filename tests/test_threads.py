@@ -68,12 +68,18 @@ def test_an_explicit_count_is_kept_and_zero_is_recorded_as_the_count_taken(tmp_p
 
 
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs a core to leave free")
-def test_beside_a_process_that_holds_a_core_zero_leaves_that_core_to_it():
+def test_beside_a_process_that_holds_a_core_zero_leaves_that_core_to_it_and_says_so(tmp_path, capsys):
+    before = torch.get_num_threads()
     spin = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         time.sleep(0.5)  # Past its start-up.
         usable = len(threads.usable_cpus())
         assert threads.choose(0, default=usable) <= usable - 1
+        torch.set_num_threads(usable)
+        train(smoke_config(tmp_path, num_steps=100, eval_every=100, checkpoint_every=100, threads=0))
+        out = capsys.readouterr().out
+        assert f"of {usable}, one a core that no other process held at the start" in out, out
     finally:
+        torch.set_num_threads(before)
         spin.kill()
         spin.wait()

@@ -125,7 +125,14 @@ def setup(config) -> Run:
         if previous is not None:  # Unset agent fields keep the run's own values (a default may have changed).
             cfg = resolve.resolve_config({**_as_dict(config), "workdir": workdir}, saved=previous)
         # 0: the cores free now (launch/training/threads.py); config.json records the count the run took.
-        cfg["threads"] = threads.choose(cfg["threads"], torch.get_num_threads())
+        asked, default = cfg["threads"], torch.get_num_threads()
+        cfg["threads"] = threads.choose(asked, default)
+        if asked == 0 and cfg["threads"] < default:
+            print(
+                f"threads: {cfg['threads']} of {default}, one a core that no other process held at the start "
+                f"(--config.threads={default} takes them all).",
+                flush=True,
+            )
         for line in resolve.warnings(cfg, fresh=saved is None):
             print(line, flush=True)
         if saved is not None:
