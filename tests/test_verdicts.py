@@ -166,6 +166,18 @@ def test_the_margin_is_measured_from_the_random_phase_episodes(tmp_path):
     assert cmp.comparison(groups, "dmc:a-run", "arm", "sac", 1000).verdict.margin == pytest.approx(8.0)
 
 
+def test_a_seeds_random_phase_counts_once_however_many_arms_share_it(tmp_path):
+    sac = [[100 + d] for d in (-4, -2, 0, 2, 4)]
+    two = _runs(tmp_path / "two", {"sac": sac, "arm": sac}, random=(10.0, 30.0))
+    four = _runs(tmp_path / "four", {"sac": sac, "arm": sac, "b": sac, "c": sac}, random=(10.0, 30.0))
+    # 5 seeds of 2 episodes, whatever the arms: adding arms must not shrink the stated standard error.
+    assert len(cmp.random_episodes(two, "dmc:a-run")) == len(cmp.random_episodes(four, "dmc:a-run")) == 10
+    assert cmp.floors_said(two, ["dmc:a-run"]) == cmp.floors_said(four, ["dmc:a-run"])
+    other = _runs(tmp_path / "other", {"sac": sac}, random=(12.0, 28.0))  # Other episodes of the same seeds count.
+    merged = {**four, ("dmc:a-run", "sb3"): other[("dmc:a-run", "sac")]}
+    assert len(cmp.random_episodes(merged, "dmc:a-run")) == 20
+
+
 def test_an_interval_inside_the_margin_is_comparable_and_one_straddling_it_undecided(tmp_path):
     sac = [[100 + d] for d in (-4, -2, 0, 2, 4)]
     close = [[99 + d] for d in (-4, -2, 0, 2, 4)]  # 1 below, interval about [-5, +3]: inside the margin of 10.

@@ -5,8 +5,9 @@ normalised) at one step, its `Verdict`, the verdicts at the `LOOKBACK` evaluatio
 (a verdict that differs there is one evaluation's: the page says so with those numbers), and for an
 undecided one how many seeds a study of this spread would need to decide it (post hoc, with its range).
 
-A task's margin is measured from the uniform-random policy's return there (`floor`: the mean of every
-random-phase training episode of every run on the task, `eval.plot.load_groups`' "random").
+A task's margin is measured from the uniform-random policy's return there (`floor`: the mean of the
+random-phase training episodes on the task, `eval.plot.load_groups`' "random", each seed's once: arms of one
+protocol share a seed's uniform-random actions, so their random phases are the same episodes).
 """
 
 from __future__ import annotations
@@ -47,23 +48,39 @@ class Comparison:
         return self.env.split(":")[-1]
 
 
+def random_episodes(groups, env: str) -> np.ndarray | None:
+    """The distinct random-phase episode returns on `env`, or None where no run has one.
+
+    A seed's series is taken once however many arms ran it: arms that share a seed and the protocol act the
+    same uniform-random actions, so pooling each arm's copy would count the same episodes again and shrink
+    the standard error with every arm added. Series that differ (another protocol, another library) all count.
+    """
+    kept: dict[tuple, np.ndarray] = {}
+    for (e, _), seeds in groups.items():
+        for s in seeds if e == env else ():
+            x = np.asarray(s.get("random", ()), dtype=float)
+            if len(x):
+                kept.setdefault((s["seed"], x.tobytes()), x)
+    return np.concatenate(list(kept.values())) if kept else None
+
+
 def floor(groups, env: str) -> float | None:
-    """The uniform-random policy's mean return on `env`: every random-phase episode of every run there pooled;
-    None where no run has one (its margin is then measured from zero)."""
-    episodes = [s["random"] for (e, _), seeds in groups.items() if e == env for s in seeds if len(s.get("random", ()))]
-    return float(np.concatenate(episodes).mean()) if episodes else None
+    """The uniform-random policy's mean return on `env` (`random_episodes`); None where no run has one (its
+    margin is then measured from zero)."""
+    episodes = random_episodes(groups, env)
+    return None if episodes is None else float(episodes.mean())
 
 
 def floors_said(groups, envs: list[str]) -> str:
     """Each task's random-policy return with its standard error and episode count: the margins' origin, data
-    whose variation is stated rather than resampled (hundreds of episodes: far below any margin)."""
+    whose variation is stated rather than resampled (a margin is a tenth of the progress over it, so the
+    floor's standard error moves a margin by a tenth of itself)."""
     said = []
     for env in envs:
-        found = [s["random"] for (e, _), seeds in groups.items() if e == env for s in seeds if len(s.get("random", ()))]
-        if not found:
+        x = random_episodes(groups, env)
+        if x is None:
             said.append(f"{env.split(':')[-1]} none (no random-phase episodes: margins from zero)")
             continue
-        x = np.concatenate(found)
         se = x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else 0.0
         said.append(f"{env.split(':')[-1]} {x.mean():.4g} (se {se:.2g}, {len(x)} episodes)")
     return "The uniform-random policy's return, each margin's origin: " + "; ".join(said) + ".\n"
