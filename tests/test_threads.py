@@ -78,7 +78,7 @@ def test_beside_a_process_that_holds_a_core_zero_leaves_that_core_to_it_and_says
         torch.set_num_threads(usable)
         train(smoke_config(tmp_path, num_steps=100, eval_every=100, checkpoint_every=100, threads=0))
         out = capsys.readouterr().out
-        assert f"of {usable}, one a core that no other process held at the start" in out, out
+        assert f"of {usable}, one for each core no other process held at the start" in out, out
     finally:
         torch.set_num_threads(before)
         spin.kill()

@@ -129,7 +129,7 @@ def setup(config) -> Run:
         cfg["threads"] = threads.choose(asked, default)
         if asked == 0 and cfg["threads"] < default:
             print(
-                f"threads: {cfg['threads']} of {default}, one a core that no other process held at the start "
+                f"threads: {cfg['threads']} of {default}, one for each core no other process held at the start "
                 f"(--config.threads={default} takes them all).",
                 flush=True,
             )
