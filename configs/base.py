@@ -114,7 +114,7 @@ def make(env: str, name: str, variant: str = registry.DEFAULT, num_steps: int = 
     config.video_every = 0  # >0: an evaluation video every this many steps.
     config.video_size = (240, 320)  # (height, width) of training videos.
     config.device = "cpu"  # Where the update runs: "cpu", or "cuda" where a GPU is.
-    # torch.set_num_threads; 0 (the default): one a core free when the run starts (launch/training/threads.py),
+    # torch.set_num_threads; 0 (the default): one thread for each core free at the start (training/threads.py),
     # not torch's every core: on 2 cores, beside one CPU-bound process, torch's 2 threads ran at 0.52 of one
     # thread's rate, and alone at 1.42 (benchmarks/results/busy_threads.txt). config.json records the count.
     config.threads = 0

@@ -57,7 +57,9 @@ def random_episodes(groups, env: str) -> np.ndarray | None:
     """
     kept: dict[tuple, np.ndarray] = {}
     for (e, _), seeds in groups.items():
-        for s in seeds if e == env else ():
+        if e != env:
+            continue
+        for s in seeds:
             x = np.asarray(s.get("random", ()), dtype=float)
             if len(x):
                 kept.setdefault((s["seed"], x.tobytes()), x)

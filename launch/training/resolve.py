@@ -327,6 +327,6 @@ def warnings(cfg: dict[str, Any], fresh: bool) -> list[str]:
     if cfg["threads"] > cores:
         said.append(
             f"warning: threads={cfg['threads']} is more than this machine's {cores} CPU cores: the threads share "
-            f"them and the run is many times slower; use --config.threads={cores} or fewer (0: a thread a free core)."
+            f"them and the run is many times slower; use --config.threads={cores} or fewer (0: one for each free core)."
         )
     return said

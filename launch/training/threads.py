@@ -63,7 +63,7 @@ def free_threads(busy: float | None, usable: int, default: int) -> int:
 
 
 def choose(threads: int, default: int) -> int:
-    """`threads` where set (> 0); else one a core free now of those this process may use."""
+    """`threads` where set (> 0); else one thread for each core, of those this process may use, free now."""
     if threads > 0:
         return threads
     cpus = usable_cpus()
