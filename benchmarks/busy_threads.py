@@ -14,6 +14,7 @@ this measurement (launch/training/threads.py), takes in either case. Run it on a
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import os
 import random
@@ -22,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)  # The project's packages, for `launch.sweeping.machine.cpu`.
@@ -35,37 +37,41 @@ def _torch_default() -> int:
     return torch.get_num_threads()
 
 
+@contextlib.contextmanager
+def _neighbour(loaded: bool) -> Iterator[None]:
+    """The CPU-bound neighbour running for the block's length when `loaded`, past its start-up; nothing otherwise."""
+    if not loaded:
+        yield
+        return
+    process = subprocess.Popen([sys.executable, "-c", LOAD])
+    try:
+        time.sleep(1.0)  # Past its torch import, holding its core.
+        yield
+    finally:
+        process.kill()
+        process.wait()
+
+
 def _chosen(loaded: bool) -> int:
     """The count `threads=0` takes here, alone or beside the neighbour (launch/training/threads.py)."""
     import torch
 
     from launch.training import threads
 
-    neighbour = subprocess.Popen([sys.executable, "-c", LOAD]) if loaded else None
-    try:
-        time.sleep(1.0 if loaded else 0.0)  # The neighbour past its start-up, holding its core.
+    with _neighbour(loaded):
         return threads.choose(0, torch.get_num_threads())
-    finally:
-        if neighbour is not None:
-            neighbour.kill()
-            neighbour.wait()
 
 
 def _rate(threads: int, loaded: bool, folder: str) -> float:
     """Steps a second over the window, for `threads` (0: torch's default) with or without a CPU-bound neighbour."""
     workdir = os.path.join(folder, f"t{threads}-{'busy' if loaded else 'alone'}-{time.time_ns()}")
-    neighbour = subprocess.Popen([sys.executable, "-c", LOAD]) if loaded else None
-    try:
-        args = [sys.executable, "launch/run.py", "--config=configs/walker.py", f"--config.workdir={workdir}"]
-        args += [f"--config.num_steps={TO}", "--config.start_steps=2000", "--config.eval_every=1000000"]
-        count = threads or _torch_default()  # Named: `threads=0` now takes the cores free, not torch's count.
-        args += [f"--config.threads={count}", "--config.progress=False", "--config.loggers=('csv',)"]
-        env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    args = [sys.executable, "launch/run.py", "--config=configs/walker.py", f"--config.workdir={workdir}"]
+    args += [f"--config.num_steps={TO}", "--config.start_steps=2000", "--config.eval_every=1000000"]
+    count = threads or _torch_default()  # Named: `threads=0` now takes the cores free, not torch's count.
+    args += [f"--config.threads={count}", "--config.progress=False", "--config.loggers=('csv',)"]
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    with _neighbour(loaded):
         subprocess.run(args, cwd=ROOT, env=env, check=True, capture_output=True, text=True)
-    finally:
-        if neighbour is not None:
-            neighbour.kill()
-            neighbour.wait()
     with open(os.path.join(workdir, "metrics", "train.csv")) as f:
         rows = {int(float(r["step"])): float(r["wall_time"]) for r in csv.DictReader(f)}
     return (TO - FROM) / (rows[TO] - rows[FROM])
