@@ -3,13 +3,14 @@
     python launch/sweep.py --sweep=sweeps/gym300k.py --dir=benchmarks/results/gym300k
 
 The paper says SSPG "performs comparably or outperforms SAC in all environments" of Gym MuJoCo (v2, training
-returns, five seeds, no intervals). Tasks: Hopper, Walker2d, HalfCheetah and Ant, v5. Arms: `sspg` (alpha learned
-from 1.0 toward -|A| on H(s')), `sspg-fixed` (alpha fixed at 0.2: the paper's and the authors' setting) and `sac`
-(as shipped); seeds 0-4 for every arm, no per-task tuning. Deterministic evaluation (`tanh(mu)`, 10 episodes) every
-10k steps on a separate environment; train.csv logs each training episode's return beside it (the paper's metric).
+returns, five seeds, no intervals). Tasks, arms, seeds, evaluation and precision are `sweeps/gym100k.py`'s: the
+paper's six v5 tasks and HalfCheetah outside the claim; `sspg`, `sac` (alpha learned as shipped), `sspg-fixed` and
+`sac-fixed` (alpha fixed at 0.2, the paper's and the authors' setting); seeds 0-4 for every arm, no per-task tuning,
+deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separate environment, train.csv logging each
+training episode's return beside it (the paper's metric); the old protocol's updates through the random phase.
 
 Layout: a cell must finish inside one session (a fresh machine keeps no checkpoints), so the seeds go two to a cell,
-(0, 1), (2, 3) and (4): 36 cells, one torch thread each, two at a time, in float32. At 100k steps the same protocol
+(0, 1), (2, 3) and (4): 84 cells, one torch thread each, two at a time, in float32. At 100k steps the same protocol
 is `sweeps/gym100k.py`, what a 2-core CPU can pay now; this sweep waits for a faster machine (no cell has run).
 """
 

@@ -296,3 +296,22 @@ def test_the_field_studys_page_describes_its_change_and_re_reads_sac_parity(tmp_
     assert "| gym:Hopper-v5 | sac | " in text and "gym100k_field - gym100k" in text, text
     assert "| gym:Hopper-v5 | sac | 556 ± 231 (5) | 1100 ± 158 (5) | +544 [+249, +839] |" in text, text
     assert "| Hopper-v5 | sac - sb3-sac | 5, 5 |" in text.split("re-read")[1], text  # SB3's committed cells.
+
+
+@pytest.mark.parametrize(
+    "name, says, never",
+    [
+        ("gym100k", ["Seeds 0-4 trained", "the paper's pair (`sspg-fixed - sac-fixed`)", "HalfCheetah", "crosses"], []),
+        ("gym100k_field", ["Seeds 5-9 trained", "our defaults' pair (`sspg - sac`)"], ["sac-fixed", "HalfCheetah"]),
+        ("gym300k", ["Seeds 0-4 in cells of 2", "300k steps", "with updates from step 257"], ["no update before"]),
+    ],
+)
+def test_a_gym_pages_protocol_is_its_own_sweep_files_seeds_arms_and_tasks(name, says, never):
+    """A page copied from another study's protocol would state seeds or arms its cells never ran."""
+    budget = "300k" if name == "gym300k" else "100k"
+    updates = gym.FIELD_UPDATES if name.endswith("field") else gym.OLD_UPDATES
+    text = gym._protocol(name, budget, "", updates)
+    for phrase in says:
+        assert phrase in text, (phrase, text)
+    for phrase in never:
+        assert phrase not in text, (phrase, text)

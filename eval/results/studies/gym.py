@@ -32,16 +32,15 @@ CROSSING = (("sspg-fixed", "sac"),)  # Crosses temperature rules: shown, labelle
 TEMPERATURE = (("sac-fixed", "sac"), ("sspg-fixed", "sspg"))  # The temperature alone, on each algorithm.
 EVERY = 10_000
 
-PROTOCOL = """\
-- Tasks: Gymnasium MuJoCo v5. The paper's Figure 1 (its claim): Ant, Hopper, Reacher, Swimmer, Walker2d,
-  Humanoid. HalfCheetah (its Table 1 only, no SAC row) is shown, outside the claim.
-- Arms, no per-task tuning: `sspg` and `sac` as shipped (alpha learned toward -|A|, on `H(.|s')` for SSPG);
-  `sspg-fixed` and `sac-fixed` (alpha fixed at 0.2, the paper's and the authors' setting, made for Gym's reward
-  scale; on Humanoid too, where the authors use 0.1).
-- Seeds 0-4 trained as one group a cell, float32, {budget} steps, 10k uniform random steps first ({updates});
+PAPER_TASKS_SAID = "Ant, Hopper, Reacher, Swimmer, Walker2d, Humanoid"
+LEARNED_ARMS = "`sspg` and `sac` as shipped (alpha learned toward -|A|, on `H(.|s')` for SSPG)"
+FIXED_ARMS = (
+    "`sspg-fixed` and `sac-fixed` (alpha fixed at 0.2, the paper's and the authors' setting, made for Gym's reward\n"
+    "  scale; on Humanoid too, where the authors use 0.1)"
+)
+REST = """\
   deterministic evaluation (`tanh(mu)`, 10 episodes) every 10k steps on a separately seeded environment.{early}
-- Claims at one temperature rule: the paper's pair (`sspg-fixed - sac-fixed`) and our defaults' pair
-  (`sspg - sac`). `sspg-fixed - sac` crosses temperature rules: it is shown, labelled, and enters no claim.
+- {claims}
 - Verdicts: the rule of [verdicts](verdicts.md) (Welch t intervals; margin 10% of the baseline's progress over
   the uniform-random policy, whose return is every cell's random-phase episodes), each checked at the two
   evaluations before. Published SAC figures (SimbaV2's SAC on Gym **v4**, 10 seeds) stand in "against the
@@ -64,7 +63,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         step == 100_000
     )
     updates = FIELD_UPDATES if field else OLD_UPDATES
-    protocol = PROTOCOL.format(budget=budget, early=early, name=name, updates=updates)
+    protocol = _protocol(name, budget, early, updates)
     status = cells_status(cells)
     reading = study_reading(name, step, cells)
     if not any(os.path.exists(os.path.join(c.workdir, "cell.json")) for c in cells):
@@ -142,6 +141,29 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         learners_table(learner_stats([directory], step), step),
     ]
     return Study(name, title, claim, "\n".join(body), f"{name}.png")
+
+
+def _protocol(name: str, budget: str, early: str, updates: str) -> str:
+    """The page's protocol, from `sweeps/<name>.py` itself: its tasks, arms, seeds and the claims its arms allow."""
+    sweep = _sweep(name)
+    agents, seeds, per = set(sweep.agents), tuple(sweep.seeds), sweep.seeds_per_cell
+    outside = [e.split(":")[-1] for e in sweep.envs if e not in PAPER_TASKS]
+    tasks = f"- Tasks: Gymnasium MuJoCo v5. The paper's Figure 1 (its claim): {PAPER_TASKS_SAID}."
+    if outside == ["HalfCheetah-v5"]:
+        tasks += "\n  HalfCheetah (its Table 1 only, no SAC row) is shown, outside the claim."
+    elif outside:
+        tasks += f"\n  Outside the claim: {', '.join(outside)}."
+    fixed = {"sspg-fixed", "sac-fixed"} <= agents
+    arms = "- Arms, no per-task tuning: " + LEARNED_ARMS + (";\n  " + FIXED_ARMS if fixed else "") + "."
+    span = f"{seeds[0]}-{seeds[-1]}" if seeds == tuple(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds))
+    grouped = "trained as one group a cell" if per >= len(seeds) else f"in cells of {per}, each trained as one group"
+    seeds_said = f"- Seeds {span} {grouped}, float32, {budget} steps, 10k uniform random steps first ({updates});"
+    pairs = [f"{label} (`{a} - {b}`)" for label, (a, b) in PAIRS.items() if {a, b} <= agents]
+    claims = "Claims at one temperature rule: " + "\n  and ".join(pairs) + "."
+    if all(set(p) <= agents for p in CROSSING):
+        claims += "\n  `sspg-fixed - sac` crosses temperature rules: it is shown, labelled, and enters no claim."
+    rest = REST.format(early=early, claims=claims, name=name)
+    return "\n".join([tasks, arms, seeds_said]) + "\n" + rest
 
 
 def _field_sections(groups, step: int, name: str) -> list[str]:
@@ -224,10 +246,15 @@ def design(groups, step: int, baseline: str) -> list[tuple[float, float, float]]
 
 def study_pairs(name: str) -> list[tuple[str, str]]:
     """The pairs of `PAIRS` whose two arms are both in `sweeps/<name>.py`'s agents."""
+    agents = set(_sweep(name).agents)
+    return [p for p in PAIRS.values() if set(p) <= agents]
+
+
+def _sweep(name: str):
+    """`sweeps/<name>.py`'s sweep config."""
     from launch.sweeping.sweep_file import load_python_file
 
-    agents = set(load_python_file(f"sweeps/{name}.py", "sweep file").get_config().agents)
-    return [p for p in PAIRS.values() if set(p) <= agents]
+    return load_python_file(f"sweeps/{name}.py", "sweep file").get_config()
 
 
 def claim_table(groups, step: int, rows: dict, overall: dict, finished: frozenset = frozenset(), pairs=None) -> str:
