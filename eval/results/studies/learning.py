@@ -89,7 +89,11 @@ def build() -> Study:
         "trained as one group, one thread, on the AMD EPYC; lr 1e-3 for actor and critic, as every run below; "
         "deterministic evaluation (`tanh(mu)`, 5 episodes) on a separate environment. Regenerate: "
         "`bash benchmarks/run_learning_field.sh`, then this script. Logs: `benchmarks/results/learn_field/`; "
-        "each run's resolved config is its `config.json`.",
+        "each run's resolved config is its `config.json`. Every bar is met by its mean. On cartpole-swingup "
+        "SSPG's clears it by 12 with two of its three seeds below it at 50k (822, 691, 624), where SAC's three "
+        "are 720, 826 and 755; under Algorithm 1's protocol (below) SSPG's were 737 ± 30. SSPG's cartpole "
+        "run was stopped by SIGTERM at 10494 and 19808 and resumed from those checkpoints, one thread "
+        "throughout.",
     )
     old_heading = "### Under Algorithm 1's protocol: updates from the first batch on" if parts else "## Does it learn?"
     parts += _learning(
