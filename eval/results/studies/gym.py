@@ -32,7 +32,7 @@ CROSSING = (("sspg-fixed", "sac"),)  # Crosses temperature rules: shown, labelle
 TEMPERATURE = (("sac-fixed", "sac"), ("sspg-fixed", "sspg"))  # The temperature alone, on each algorithm.
 EVERY = 10_000
 
-PAPER_TASKS_SAID = "Ant, Hopper, Reacher, Swimmer, Walker2d, Humanoid"
+PAPER_TASKS_SAID = ", ".join(e.split(":")[-1].removesuffix("-v5") for e in PAPER_TASKS)
 LEARNED_ARMS = "`sspg` and `sac` as shipped (alpha learned toward -|A|, on `H(.|s')` for SSPG)"
 FIXED_ARMS = (
     "`sspg-fixed` and `sac-fixed` (alpha fixed at 0.2, the paper's and the authors' setting, made for Gym's reward\n"
@@ -157,7 +157,8 @@ def _protocol(name: str, budget: str, early: str, updates: str) -> str:
     arms = "- Arms, no per-task tuning: " + LEARNED_ARMS + (";\n  " + FIXED_ARMS if fixed else "") + "."
     span = f"{seeds[0]}-{seeds[-1]}" if seeds == tuple(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds))
     grouped = "trained as one group a cell" if per >= len(seeds) else f"in cells of {per}, each trained as one group"
-    seeds_said = f"- Seeds {span} {grouped}, float32, {budget} steps, 10k uniform random steps first ({updates});"
+    precision = sweep.overrides.get("precision", "auto")
+    seeds_said = f"- Seeds {span} {grouped}, {precision}, {budget} steps, 10k uniform random steps first ({updates});"
     pairs = [f"{label} (`{a} - {b}`)" for label, (a, b) in PAIRS.items() if {a, b} <= agents]
     claims = "Claims at one temperature rule: " + "\n  and ".join(pairs) + "."
     if all(set(p) <= agents for p in CROSSING):
