@@ -24,11 +24,18 @@ def main(argv):
     from absl import logging
 
     logging.set_verbosity(logging.WARNING)  # dm_control's INFO lines are noise here.
-    from launch.loggers.terminal import significant
-    from launch.training.train import USER_ERRORS, train
+    from launch.training.resolve import ConfigError, resolve_config
 
     if _SHOW.value:
         return _show()
+    try:  # Training's own first check, made before torch is imported: a bad field is named in a fraction of a second.
+        resolve_config(_CONFIG.value)
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    from launch.loggers.terminal import significant
+    from launch.training.train import USER_ERRORS, train
+
     try:
         summary = train(_CONFIG.value)
     except USER_ERRORS as error:

@@ -35,6 +35,18 @@ def test_bad_training_input_is_one_line(tmp_path, overrides, fragment):
     assert not workdir.exists()
 
 
+def test_a_bad_field_is_named_before_torch_is_imported(tmp_path):
+    """The config is checked before the seconds torch takes to import: a typo costs a fraction of a second."""
+    probe = (
+        "import atexit, runpy, sys; atexit.register(lambda: print('torch imported:', 'torch' in sys.modules)); "
+        f"sys.argv = [{RUN!r}, '--config={SMOKE}', '--config.workdir={tmp_path / 'run'}', '--config.agent.tau=5']; "
+        f"runpy.run_path({RUN!r}, run_name='__main__')"
+    )
+    done = cli("-c", probe)
+    one_line_error(done, "agent.tau must be in (0, 1]")
+    assert "torch imported: False" in done.stdout, done.stdout
+
+
 @pytest.mark.parametrize("tool, flag", [(RUN, "config"), (SWEEP, "sweep")])
 def test_missing_and_broken_config_files_are_one_line(tmp_path, tool, flag):
     extra = [f"--dir={tmp_path / 'out'}"] if tool == SWEEP else []
