@@ -287,6 +287,28 @@ def test_the_change_between_two_studies_is_described_with_its_interval_and_no_ve
     assert "No task has both" in change_table(old, {}, 1000, ("sac",), "a", "b")
 
 
+def test_a_replication_is_read_on_each_studys_seeds_and_on_both_together_with_no_verdict(tmp_path):
+    from eval.results.change import replication_table
+
+    for seed, (first, second, before) in enumerate(
+        [(1000.0, 1150.0, 500.0), (1100.0, 1050.0, 550.0), (1200.0, 1250.0, 600.0)]
+    ):
+        fake_run(tmp_path / "first", "gym:Hopper-v5", "a", seed, [first], every=1000)
+        fake_run(tmp_path / "second", "gym:Hopper-v5", "sac", seed + 5, [second], every=1000)
+        fake_run(tmp_path / "before", "gym:Hopper-v5", "sac", seed, [before], every=1000)
+    first, second, before = (load_groups(find_runs([str(tmp_path / s)])) for s in ("first", "second", "before"))
+    cells = first[("gym:Hopper-v5", "a")], second[("gym:Hopper-v5", "sac")], before[("gym:Hopper-v5", "sac")]
+    said = replication_table(*cells, 1000, ("P", "F", "O"))
+    # 50 +- t(4) 2.776 x sqrt(100^2/3 + 100^2/3) = 50 +- 227.
+    assert "| F - P (the same config) | 1150 ± 100 (3) | 1100 ± 100 (3) | +50 [-177, +277] |" in said, said
+    assert "| P - O (the finding) | 1100 ± 100 (3) | 550 ± 50 (3) | +550 [" in said, said
+    assert "| F - O (its replication) | 1150 ± 100 (3) | 550 ± 50 (3) | +600 [" in said, said
+    assert "| both together - O | 1125 ± 94 (6) | 550 ± 50 (3) | +575 [" in said, said
+    for word in ("ahead", "behind", "comparable", "undecided"):
+        assert word not in said
+    assert replication_table(cells[0], cells[1][:1], cells[2], 1000, ("P", "F", "O")) == ""  # One seed: no row.
+
+
 def test_the_field_studys_page_describes_its_change_and_re_reads_sac_parity(tmp_path):
     """Against the committed old study and SB3 cells: fake field cells of `sac` on Hopper-v5 at 100k."""
     for seed, value in enumerate([1100.0, 900.0, 1300.0, 1000.0, 1200.0]):
@@ -296,6 +318,9 @@ def test_the_field_studys_page_describes_its_change_and_re_reads_sac_parity(tmp_
     assert "| gym:Hopper-v5 | sac | " in text and "gym100k_field - gym100k" in text, text
     assert "| gym:Hopper-v5 | sac | 556 ± 231 (5) | 1100 ± 158 (5) | +544 [+249, +839] |" in text, text
     assert "| Hopper-v5 | sac - sb3-sac | 5, 5 |" in text.split("re-read")[1], text  # SB3's committed cells.
+    replicated = text.split("seeds of its own")[1]  # Against the committed parity arm (0-4) and gym100k's `sac`.
+    assert "| both together - `sac` (gym100k) | " in replicated and " (10) | 556 ± 231 (5) |" in replicated, text
+    assert "Walker2d" not in replicated, text  # No field cell there.
 
 
 @pytest.mark.parametrize(

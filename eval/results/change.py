@@ -43,3 +43,25 @@ def change_table(old, new, step: int, arms: tuple[str, ...], old_name: str, new_
         + "\n".join(lines)
         + "\n"
     )
+
+
+def replication_table(
+    first: list[dict], second: list[dict], before: list[dict], step: int, names: tuple[str, str, str]
+) -> str:
+    """One config's cells from two studies on seeds of their own (`first`, `second`), and the change from an
+    earlier protocol's cells (`before`) re-read on both together; `names` label the three as
+    (first, second, before). Described, not tested: no study declared this reading before its data."""
+    a, b, old = at(first, step), at(second, step), at(before, step)
+    if min(len(a), len(b), len(old)) < MIN_SEEDS:
+        return ""
+    both = np.concatenate([a, b])
+    rows = []
+    for label, x, y in (
+        (f"{names[1]} - {names[0]} (the same config)", b, a),
+        (f"{names[0]} - {names[2]} (the finding)", a, old),
+        (f"{names[1]} - {names[2]} (its replication)", b, old),
+        (f"both together - {names[2]}", both, old),
+    ):
+        d, low, high = mean_difference(x, y)
+        rows.append(f"| {label} | {_shown(x)} | {_shown(y)} | {d:+.0f} [{low:+.0f}, {high:+.0f}] |")
+    return "\n".join(["| difference | mean ± sd (seeds) | against | 95% Welch |", "|---|---|---|---|", *rows]) + "\n"

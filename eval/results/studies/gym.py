@@ -170,10 +170,20 @@ def _protocol(name: str, budget: str, early: str, updates: str) -> str:
 def _field_sections(groups, step: int, name: str) -> list[str]:
     """A field's-protocol study's own sections: its change from the old protocol's study, and SAC parity re-read."""
     from eval.plot import load_groups
-    from eval.results.change import change_table
+    from eval.results.change import change_table, replication_table
     from eval.results.studies import sac_parity
 
     old = load_groups(find_runs([os.path.join(RESULTS, "gym100k")]))
+    parity_groups = load_groups(find_runs([os.path.join(RESULTS, sac_parity.NAME)]))
+    arm = "sac-no-warmup-updates"
+    names = (f"`{arm}` (sac_parity)", f"`sac` ({name})", "`sac` (gym100k)")
+    replicated = []
+    for env in sac_parity.PEER_TASKS:
+        said = replication_table(
+            parity_groups.get((env, arm), []), groups.get((env, "sac"), []), old.get((env, "sac"), []), step, names
+        )
+        if said:
+            replicated += [f"{env.split(':')[-1]}, at {step // 1000}k:\n", said]
     peers = [p for p in sac_parity._peer_cells() if os.path.exists(os.path.join(p, "cell.json"))]
     peer = load_groups(find_runs(peers)) if peers else {}
     both = {**groups, **peer}
@@ -188,6 +198,13 @@ def _field_sections(groups, step: int, name: str) -> list[str]:
         "`learning_starts` this protocol now matches; [sac_parity](sac_parity.md)), SB3's mean the margin's "
         "baseline:\n",
         cmp.table(parity) or "No task has both yet.\n",
+        "## The parity finding on seeds of its own\n",
+        f"The SAC parity study's `{arm}` (seeds 0-4) ran this study's `sac` config: "
+        "`tests/test_committed_cells.py` compares every resolved training field but the seeds, the workdir, the "
+        "names and the thread count. This study's `sac` runs it on seeds 5-9. Each row is a description with its "
+        "95% Welch interval: neither study declared this reading before its data, so no verdict is read from it; "
+        "the two studies also differ in their code's commit.\n",
+        *(replicated or ["No task has the three cells yet.\n"]),
     ]
 
 
