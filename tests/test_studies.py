@@ -340,3 +340,10 @@ def test_a_gym_pages_protocol_is_its_own_sweep_files_seeds_arms_and_tasks(name, 
         assert phrase in text, (phrase, text)
     for phrase in never:
         assert phrase not in text, (phrase, text)
+
+
+def test_the_aggregate_over_tasks_says_why_it_has_no_row_before_two_tasks_have_cells():
+    """One task's cells give no aggregate: the page says why rather than leave its heading over nothing."""
+    said = gym._overall_section({})
+    assert "none yet" in said and "two of the paper's tasks" in said, said
+    assert "|" not in said, said

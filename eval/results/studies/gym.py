@@ -111,9 +111,7 @@ def build(name: str = "gym100k", steps: tuple[int, ...] = (100_000,), field: boo
         cmp.floors_said(groups, envs),
         "Each task, each pair:\n",
         cmp.table(_outside([r for p in pairs for r in rows[p]])),
-        "Over the paper's tasks (each task's difference as a share of the baseline's progress over the random policy, "
-        "equal weights; margin 0.1):\n",
-        cmp.table([r for r in overall.values()], digits=3),
+        _overall_section(overall),
         *(
             [
                 "## Across temperature rules, and the temperature alone\n",
@@ -212,6 +210,14 @@ def _label(row: cmp.Comparison, note: str) -> cmp.Comparison:
     import dataclasses
 
     return dataclasses.replace(row, note=note)
+
+
+def _overall_section(overall: dict) -> str:
+    """The aggregate's rows, or why there are none yet: an empty table under its heading would read as lost."""
+    said = "Over the paper's tasks (each task's difference as a share of the baseline's progress over the random "
+    if not overall:
+        return said + "policy, equal weights): none yet, as it needs two of the paper's tasks with both arms' cells.\n"
+    return said + "policy, equal weights; margin 0.1):\n\n" + cmp.table(list(overall.values()), digits=3)
 
 
 def _aggregate(groups, step: int, pair: tuple[str, str]) -> cmp.Comparison | None:
