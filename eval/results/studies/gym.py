@@ -214,10 +214,13 @@ def _label(row: cmp.Comparison, note: str) -> cmp.Comparison:
 
 def _overall_section(overall: dict) -> str:
     """The aggregate's rows, or why there are none yet: an empty table under its heading would read as lost."""
-    said = "Over the paper's tasks (each task's difference as a share of the baseline's progress over the random "
+    said = (
+        "Over the paper's tasks (each task's difference as a share of the baseline's progress over the random policy, "
+        "equal weights"
+    )
     if not overall:
-        return said + "policy, equal weights): none yet, as it needs two of the paper's tasks with both arms' cells.\n"
-    return said + "policy, equal weights; margin 0.1):\n\n" + cmp.table(list(overall.values()), digits=3)
+        return f"{said}): none yet, as it needs two of the paper's tasks with both arms' cells.\n"
+    return f"{said}; margin {cmp.MARGIN}):\n\n" + cmp.table(list(overall.values()), digits=3)
 
 
 def _aggregate(groups, step: int, pair: tuple[str, str]) -> cmp.Comparison | None:
