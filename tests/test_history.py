@@ -10,6 +10,7 @@ from launch.training.train import train
 from tests.fakes import checkpointed_run, save_edited_checkpoint, smoke_config
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize(
     "damage,lost",
     [
@@ -91,6 +92,7 @@ def test_history_lost_between_runs_is_said_on_resume(tmp_path, capsys, damage, s
         assert line in out, out
 
 
+@pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_metrics_file_with_a_foreign_header_is_refused_not_merged(tmp_path):
     from launch.loggers.csv import ForeignMetricsFile
     from launch.training.train import train

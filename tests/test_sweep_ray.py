@@ -70,8 +70,9 @@ def test_a_ray_left_by_a_killed_driver_and_watchdog_is_ended_by_the_next_sweep_o
 
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()  # A driver that is gone: its pid no longer runs.
-    orphan = tempfile.mkdtemp(prefix=leftovers.PREFIX)
-    live = tempfile.mkdtemp(prefix=leftovers.PREFIX)
+    # In this test's own folder: a Ray another test left for its `--status` to end is not this test's to end.
+    orphan = tempfile.mkdtemp(prefix=leftovers.PREFIX, dir=tmp_path)
+    live = tempfile.mkdtemp(prefix=leftovers.PREFIX, dir=tmp_path)
     for folder, pid in ((orphan, dead.pid), (live, os.getpid())):
         with open(os.path.join(folder, leftovers.DRIVER_FILE), "w") as f:
             f.write(f"{pid}\n")
@@ -79,7 +80,7 @@ def test_a_ray_left_by_a_killed_driver_and_watchdog_is_ended_by_the_next_sweep_o
     agent = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", os.path.join(orphan, "ray")])
     said = []
     try:
-        leftovers.clean(said.append)
+        leftovers.clean(said.append, parents=(str(tmp_path),))
         assert agent.wait(timeout=30) is not None  # Ended.
         assert not os.path.exists(orphan) and os.path.exists(live)  # A live driver's Ray is left alone.
         assert (

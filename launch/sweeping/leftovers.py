@@ -24,16 +24,16 @@ PREFIX = "sweep-ray-"
 GRACE = 5.0  # Seconds between SIGTERM and SIGKILL.
 
 
-def _folders() -> list[str]:
-    parents = {tempfile.gettempdir(), "/tmp"}
+def _folders(parents: tuple[str, ...] | None = None) -> list[str]:
+    parents = set(parents or (tempfile.gettempdir(), "/tmp"))
     found = [d for p in parents for d in glob.glob(os.path.join(p, f"{PREFIX}*"))]
     return sorted({d for d in found if os.path.isdir(d) and os.stat(d).st_uid == os.getuid()})
 
 
-def orphans() -> list[str]:
-    """This user's sweep-Ray folders whose driver is no longer running."""
+def orphans(parents: tuple[str, ...] | None = None) -> list[str]:
+    """This user's sweep-Ray folders whose driver is no longer running, in `parents` (default: the temp dir, /tmp)."""
     out = []
-    for folder in _folders():
+    for folder in _folders(parents):
         try:
             with open(os.path.join(folder, DRIVER_FILE)) as f:
                 pid = int(f.read().strip())
@@ -85,9 +85,12 @@ def _started_by(process, folder: str) -> bool:
         return False
 
 
-def clean(say) -> None:
-    """Ends what each orphaned folder's Ray left, saying in one line per folder what it ended."""
-    for folder in orphans():
+def clean(say, parents: tuple[str, ...] | None = None) -> None:
+    """Ends what each orphaned folder's Ray left, saying in one line per folder what it ended.
+
+    `parents` narrows where folders are looked for (a test's own folder, so it never ends a neighbour's Ray).
+    """
+    for folder in orphans(parents):
         ended = end(folder)
         say(
             f"note: a sweep's Ray whose driver and watchdog were killed left {folder}"
