@@ -190,7 +190,9 @@ def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
     out, err = proc.communicate(timeout=900)
     assert killed, "the cell finished before it could be killed"
     assert proc.returncode == 0, out + err
-    assert open(os.path.join(cell, "log.txt")).read().count("--- cell started") == 2
+    log = open(os.path.join(cell, "log.txt")).read()
+    # Each part names the machine it ran on: a cell resumed elsewhere says where its seconds went.
+    assert log.count("--- cell started") == 2 and log.count(f", on {cpu()})\n") == 2
     straight = train(smoke_config(tmp_path / "straight", **overrides))
     a = _rows(os.path.join(straight["workdir"], "metrics", "eval.csv"))
     b = _rows(os.path.join(cell, "metrics", "eval.csv"))

@@ -12,7 +12,7 @@ import sys
 import time
 from typing import Any
 
-from launch.sweeping.machine import code_commit, machine
+from launch.sweeping.machine import code_commit, cpu, machine
 from launch.sweeping.records import CELL_FILE
 from launch.sweeping.sweep_file import ROOT
 
@@ -47,7 +47,8 @@ def run_cell(config: dict[str, Any], cwd: str | None = None, concurrent: int | N
     with open(os.path.join(workdir, "log.txt"), "a") as log, contextlib.redirect_stdout(log):
         with contextlib.redirect_stderr(log):
             stamp = time.strftime("%Y-%m-%d %H:%M:%S")
-            print(f"--- cell started at {stamp} (pid {os.getpid()}, commit {commit})", flush=True)
+            # The CPU too: a cell resumed on another machine says where each part ran (cell.json names the last).
+            print(f"--- cell started at {stamp} (pid {os.getpid()}, commit {commit}, on {cpu()})", flush=True)
             try:
                 summary = train(config)
             except USER_ERRORS as error:  # Reported by the sweep in one line, not retried: a rerun cannot fix it.

@@ -13,18 +13,28 @@ import subprocess
 NOT_RECORDED = "not recorded"  # What a table says of a cell written before its field was recorded.
 
 
-def cpu() -> str:
-    """This machine's CPU as `/proc/cpuinfo` names it, its core count, and which of AMX, AVX-512 and AVX2 it has."""
-    name, flags = "unknown CPU", set()
+def cpu(cpuinfo: str = "/proc/cpuinfo") -> str:
+    """This machine's CPU as `/proc/cpuinfo` names it, with its family and model numbers, its core count, and which
+    of AMX, AVX-512 and AVX2 it has.
+
+    The numbers tell apart what a virtual machine's name may not: "AMD EPYC" named both a family 23 model 1 (Zen 1),
+    where the Gymnasium cells trained at a third of the steps a second, and the EPYC the earlier cells ran on.
+    """
+    name, numbers, flags = "unknown CPU", {}, set()
     with contextlib.suppress(OSError):
-        with open("/proc/cpuinfo") as f:
+        with open(cpuinfo) as f:
             for line in f:
                 key, _, value = line.partition(":")
-                if key.strip() == "model name" and name == "unknown CPU":
+                key = key.strip()
+                if key == "model name" and name == "unknown CPU":
                     name = value.strip()
-                elif key.strip() == "flags":
+                elif key in ("cpu family", "model") and key not in numbers:
+                    numbers[key] = value.strip()
+                elif key == "flags":
                     flags = set(value.split())
                     break
+    if numbers:
+        name += " (" + ", ".join(f"{key.split()[-1]} {value}" for key, value in numbers.items()) + ")"
     units = [unit for unit, flag in (("AMX", "amx_bf16"), ("AVX-512", "avx512f"), ("AVX2", "avx2")) if flag in flags]
     return f"{name}, {os.cpu_count()} cores" + (f", {'/'.join(units)}" if units else "")
 
