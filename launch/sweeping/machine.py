@@ -17,8 +17,8 @@ def cpu(cpuinfo: str = "/proc/cpuinfo") -> str:
     """This machine's CPU as `/proc/cpuinfo` names it, with its family and model numbers, its core count, and which
     of AMX, AVX-512 and AVX2 it has.
 
-    The numbers tell apart what a virtual machine's name may not: "AMD EPYC" named both a family 23 model 1 (Zen 1),
-    where the Gymnasium cells trained at a third of the steps a second, and the EPYC the earlier cells ran on.
+    The numbers tell apart what a virtual machine's name may not: "AMD EPYC" names every generation from Zen 1
+    (family 23, model 1) on, and seconds compare only across like machines.
     """
     name, numbers, flags = "unknown CPU", {}, set()
     with contextlib.suppress(OSError):
