@@ -164,16 +164,15 @@ def _start_ray(threads: int):
     # Workers import the project by name (the same checkout must sit at this path on every node),
     # and a user's own loggers or agents by the driver's PYTHONPATH.
     path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
-    env = {"PYTHONPATH": path, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}
-    kwargs = {"runtime_env": {"env_vars": {k: v for k, v in env.items() if v}}, "log_to_driver": False}
+    env = {k: v for k, v in {"PYTHONPATH": path, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "")}.items() if v}
     if _ADDRESS.value:
         _probe(_ADDRESS.value)
-        return _Cluster(_ADDRESS.value, kwargs)
+        return _Cluster(_ADDRESS.value, {"runtime_env": {"env_vars": env}, "log_to_driver": False})
     from launch.sweeping.local_ray import LocalRay
 
     cpus = os.cpu_count() or 1
     concurrent = _CONCURRENT.value or max(1, cpus // threads)
-    return LocalRay(concurrent * threads, include_dashboard=False, **kwargs)
+    return LocalRay(concurrent * threads, env, include_dashboard=False, log_to_driver=False)
 
 
 class _Cluster:

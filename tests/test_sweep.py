@@ -384,6 +384,28 @@ def test_a_local_rays_token_lives_only_as_long_as_it(monkeypatch):
     assert "RAY_AUTH_TOKEN" not in os.environ
 
 
+def test_a_local_rays_env_is_what_its_processes_start_with_and_is_undone_after(monkeypatch):
+    """The variables given reach Ray's processes through the environment its raylet starts with, not a
+    runtime_env (which makes Ray start new workers for the first cells); the driver's own are restored."""
+    import ray
+
+    from launch.sweeping.local_ray import LocalRay
+
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.delenv("SWEEP_TEST_VAR", raising=False)
+    seen = []
+
+    def init(**kwargs):
+        seen.append((os.environ.get("MUJOCO_GL"), os.environ.get("SWEEP_TEST_VAR"), "runtime_env" in kwargs))
+        raise RuntimeError("no Ray in this test")
+
+    monkeypatch.setattr(ray, "init", init)
+    with pytest.raises(RuntimeError, match="no Ray"):
+        LocalRay(1, {"MUJOCO_GL": "egl", "SWEEP_TEST_VAR": "1"}).__enter__()
+    assert seen == [("egl", "1", False)]
+    assert os.environ["MUJOCO_GL"] == "osmesa" and "SWEEP_TEST_VAR" not in os.environ
+
+
 def test_seed_groups_run_as_one_cell_each_at_the_threads_asked_and_the_table_counts_every_seed(tmp_path):
     directory = str(tmp_path / "out")
     overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}

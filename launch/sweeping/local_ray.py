@@ -65,11 +65,32 @@ def in_project_root():
         os.chdir(here)
 
 
-class LocalRay:
-    """`with LocalRay(num_cpus, **init_kwargs) as ray:` a local Ray, cleaned up after the block or the driver."""
+@contextlib.contextmanager
+def _environment(env: dict[str, str]):
+    """`env` set in this process's environment for the block (what the processes it starts inherit), then undone."""
+    before = {name: os.environ.get(name) for name in env}
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
-    def __init__(self, num_cpus: int, **init_kwargs):
+
+class LocalRay:
+    """`with LocalRay(num_cpus, env, **init_kwargs) as ray:` a local Ray, cleaned up after the block or the driver.
+
+    `env` holds variables every process of this Ray inherits: its raylet starts with them, so the workers it
+    starts at once serve the first cells. Given as a `runtime_env` instead, they make Ray start new workers
+    for the first tasks, each importing Ray again, while the first ones sit idle.
+    """
+
+    def __init__(self, num_cpus: int, env: dict[str, str] | None = None, **init_kwargs):
         self._num_cpus = num_cpus
+        self._env = dict(env or {})
         self._init_kwargs = init_kwargs
         self._watchdog: subprocess.Popen | None = None
         self.temp_dir: str | None = None  # Ray's, inside `private_dir`.
@@ -103,7 +124,7 @@ class LocalRay:
         try:
             # ERROR: Ray's start-up notes (the token authentication it turned on, "Started a local Ray
             # instance") are not the sweep's output.
-            with in_project_root():
+            with in_project_root(), _environment(self._env):
                 kwargs = dict(self._init_kwargs)
                 kwargs["_system_config"] = {"worker_niceness": 0, **kwargs.get("_system_config", {})}
                 ray.init(num_cpus=self._num_cpus, _temp_dir=self.temp_dir, logging_level=logging.ERROR, **kwargs)
