@@ -22,6 +22,8 @@ def test_every_test_over_the_threshold_in_the_recorded_run_is_marked_slow():
         capture_output=True,
         text=True,
         cwd=ROOT,
+        # Its own options only: an inherited PYTEST_ADDOPTS (-v, say) would change what it prints.
+        env={k: v for k, v in os.environ.items() if k != "PYTEST_ADDOPTS"},
         timeout=300,
     )
     quick = [line.strip() for line in collected.stdout.splitlines() if "::" in line]
