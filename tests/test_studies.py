@@ -82,6 +82,18 @@ def test_a_pair_missing_a_task_is_not_shown_and_waits_on_the_baseline_where_only
     assert lines["| sspg-fixed - sac-fixed (the paper's pair)"].count("no cells") == 6
 
 
+def test_the_aggregate_is_marked_unsteady_where_an_evaluation_before_the_budget_reads_otherwise(tmp_path):
+    level, wide = [500, 501, 502, 503, 504], [100, 900, 300, 700, 500]
+    for env in gym.PAPER_TASKS:
+        for seed in range(5):
+            fake_run(tmp_path, env, "sac", seed, [level[seed]] * 3, random=[0.0])
+            # Level at 1k and at the budget (3k), far apart at 2k: comparable at 3k, undecided at 2k.
+            fake_run(tmp_path, env, "sspg", seed, [level[seed], wide[seed], level[seed]], random=[0.0])
+    lines, _ = _claim(load_groups(find_runs([str(tmp_path)])), step=3000)
+    aggregate = lines["| sspg - sac (our defaults' pair)"].split(" | ")[-1]
+    assert aggregate.startswith("comparable (unsteady) (+0.000 ["), aggregate
+
+
 @pytest.mark.parametrize(
     "eager, said",
     [
@@ -285,6 +297,27 @@ def test_the_change_between_two_studies_is_described_with_its_interval_and_no_ve
     for word in ("ahead", "behind", "comparable", "undecided"):
         assert word not in said
     assert "No task has both" in change_table(old, {}, 1000, ("sac",), "a", "b")
+
+
+@pytest.mark.parametrize(
+    "old, new, said",
+    [
+        ((500.0, 520.0, 480.0), (900.0, 950.0, 1010.0), "| 500 ± 20 (3) | 953 ± 55 (3) | +453 ["),
+        # Reacher's scale: whole numbers would read -4 ± 0 against -4 ± 0, a change of +0. Welch: se 0.183 on 2.4
+        # degrees of freedom, t 3.9.
+        ((-4.3, -4.0, -3.7), (-3.6, -3.5, -3.4), "| -4.0 ± 0.3 (3) | -3.5 ± 0.1 (3) | +0.5 [-0.2, +1.2] |"),
+        ((0.30, 0.25, 0.20), (0.50, 0.55, 0.60), "| 0.25 ± 0.05 (3) | 0.55 ± 0.05 (3) | +0.30 [+0.19, +0.41] |"),
+    ],
+    ids=["hundreds", "units", "tenths"],
+)
+def test_the_change_table_writes_returns_at_decimals_that_keep_two_digits(tmp_path, old, new, said):
+    from eval.results.change import change_table
+
+    for seed, (a, b) in enumerate(zip(old, new)):
+        fake_run(tmp_path / "old", "gym:Reacher-v5", "sac", seed, [a], every=1000)
+        fake_run(tmp_path / "new", "gym:Reacher-v5", "sac", seed + 5, [b], every=1000)
+    old, new = (load_groups(find_runs([str(tmp_path / s)])) for s in ("old", "new"))
+    assert said in change_table(old, new, 1000, ("sac",), "a", "b")
 
 
 def test_a_replication_is_read_on_each_studys_seeds_and_on_both_together_with_no_verdict(tmp_path):

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from eval.results.numbers import decimals, mean_sd, scale_of
 from eval.results.stats import MIN_SEEDS, at, mean_difference
 
 
-def _shown(x: np.ndarray) -> str:
-    spread = f" ± {x.std(ddof=1):.0f}" if len(x) > 1 else ""
-    return f"{x.mean():.0f}{spread} ({len(x)})"
+def _difference(x: np.ndarray, y: np.ndarray) -> tuple[str, str, str]:
+    """`x`'s and `y`'s mean ± sd (seeds), and `x - y` with its 95% Welch interval, at the decimals of their size."""
+    digits = decimals(*scale_of(x), *scale_of(y))
+    d, low, high = mean_difference(x, y)
+    return mean_sd(x, digits), mean_sd(y, digits), f"{d:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
 
 def change_table(old, new, step: int, arms: tuple[str, ...], old_name: str, new_name: str) -> str:
@@ -29,12 +32,10 @@ def change_table(old, new, step: int, arms: tuple[str, ...], old_name: str, new_
             a, b = at(new.get((env, arm), []), step), at(old.get((env, arm), []), step)
             if min(len(a), len(b)) < MIN_SEEDS:
                 continue
-            d, low, high = mean_difference(a, b)
+            new_said, old_said, change = _difference(a, b)
             kinds = [sorted({s.get("precision", "float32") for s in g.get((env, arm), [])}) for g in (old, new)]
             precisions = " / ".join("+".join(k) for k in kinds)
-            lines.append(
-                f"| {env} | {arm} | {_shown(b)} | {_shown(a)} | {d:+.0f} [{low:+.0f}, {high:+.0f}] | {precisions} |"
-            )
+            lines.append(f"| {env} | {arm} | {old_said} | {new_said} | {change} | {precisions} |")
     if len(lines) == 2:
         return f"No task has both studies' cells at {step // 1000}k yet.\n"
     return (
@@ -62,6 +63,5 @@ def replication_table(
         (f"{names[1]} - {names[2]} (its replication)", b, old),
         (f"both together - {names[2]}", both, old),
     ):
-        d, low, high = mean_difference(x, y)
-        rows.append(f"| {label} | {_shown(x)} | {_shown(y)} | {d:+.0f} [{low:+.0f}, {high:+.0f}] |")
+        rows.append("| " + " | ".join((label, *_difference(x, y))) + " |")
     return "\n".join(["| difference | mean ± sd (seeds) | against | 95% Welch |", "|---|---|---|---|", *rows]) + "\n"

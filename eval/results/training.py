@@ -12,6 +12,7 @@ import os
 import numpy as np
 
 from eval.results.comparisons import LOOKBACK, Comparison, compare, row
+from eval.results.numbers import decimals, mean_sd
 from eval.results.reference import Published
 
 EPISODE = 1000  # The longest episode: a seed's last episode by a budget must end within this many steps of it.
@@ -72,14 +73,18 @@ def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | 
         row = [env]
         if paper:
             mean, spread = paper.scores.get(env, (None, None))
-            row.append("-" if mean is None else f"{mean:.0f}" + (f" ± {spread:.0f}" if spread is not None else ""))
+            digits = decimals(mean or 0.0, spread or 0.0)
+            row.append(
+                "-"
+                if mean is None
+                else f"{mean:.{digits}f}" + (f" ± {spread:.{digits}f}" if spread is not None else "")
+            )
         for arm in arms:
             v = scores[env].get(arm)
             if v is None:
                 row.append("-")
             else:
-                std = f" ± {v.std(ddof=1):.0f}" if len(v) > 1 else ""
-                row.append(f"{v.mean():.0f}{std} ({len(v)})")
+                row.append(mean_sd(v))
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 

@@ -311,7 +311,7 @@ def claim_table(groups, step: int, rows: dict, overall: dict, finished: frozense
         found = [mine[e] for e in PAPER_TASKS if e in mine]
         claimed = cmp.claim(found, len(PAPER_TASKS))
         agg = overall.get(pair)
-        overall_word = f"{agg.verdict.said} ({agg.verdict.shown(3)})" if agg else "-"
+        overall_word = f"{_verdict_cell(agg, True, baseline)} ({agg.verdict.shown(3)})" if agg else "-"
         lines.append(f"| {arm} - {baseline} ({label}) | " + " | ".join(cells) + f" | **{claimed}** | {overall_word} |")
         notes.append(f"- {arm} - {baseline}: the family is {cmp.family(found)}.")
         shape = design(groups, step, baseline)
@@ -324,8 +324,9 @@ def claim_table(groups, step: int, rows: dict, overall: dict, finished: frozense
                 f"task, {said('worse')}."
             )
     lines.append(
-        "\nA task's verdict is the rule's at the budget; `(unsteady)`: one of the two evaluations before it gives "
-        "another (the table below has their numbers). The claim **holds** where every one of the six tasks is ahead "
-        "or comparable, **fails** where Holm's step-down names a task behind, and is **not shown** otherwise."
+        "\nA task's verdict, and the aggregate's, is the rule's at the budget; `(unsteady)`: one of the two "
+        "evaluations before it gives another (the tables below have their numbers). The claim **holds** where "
+        "every one of the six tasks is ahead or comparable, **fails** where Holm's step-down names a task behind, "
+        "and is **not shown** otherwise."
     )
     return "\n".join(lines) + "\n\n" + "\n".join(notes) + ("\n" if notes else "")
