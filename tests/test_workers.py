@@ -1,6 +1,6 @@
 """The suite's two xdist workers: the tests that start a local Ray stay on one of them.
 
-Two local Rays at once on two cores time each other out. `--dist loadgroup` keeps the `xdist_group("ray")` tests
+Two local Rays at once on two cores slow each other down. `--dist loadgroup` keeps the `xdist_group("ray")` tests
 together by giving their node ids an `@ray` suffix, which pytest-xdist 3.8 cannot add under pytest 9.2
 (pytest-xdist#1386): the tests then spread over both workers and nothing says so. This test says so.
 """

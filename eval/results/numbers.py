@@ -20,9 +20,15 @@ def scale_of(x: np.ndarray) -> tuple[float, ...]:
     return (float(x.mean()), float(x.std(ddof=1))) if len(x) > 1 else (float(x.mean()),)
 
 
+def plus_minus(mean: float, spread: float | None, digits: int | None = None) -> str:
+    """`517 ± 60`, or `517` without a spread, at `digits` decimals (by their own size where None)."""
+    if digits is None:
+        digits = decimals(mean, *([] if spread is None else [spread]))
+    return f"{mean:.{digits}f}" + ("" if spread is None else f" ± {spread:.{digits}f}")
+
+
 def mean_sd(x: np.ndarray, digits: int | None = None) -> str:
     """`517 ± 60 (5)`: the mean ± sample std (ddof 1) over seeds and their number, at `digits` decimals (by their
     own size where None)."""
-    digits = decimals(*scale_of(x)) if digits is None else digits
-    spread = f" ± {x.std(ddof=1):.{digits}f}" if len(x) > 1 else ""
-    return f"{x.mean():.{digits}f}{spread} ({len(x)})"
+    spread = float(x.std(ddof=1)) if len(x) > 1 else None
+    return f"{plus_minus(float(x.mean()), spread, digits)} ({len(x)})"

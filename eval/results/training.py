@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from eval.results.comparisons import LOOKBACK, Comparison, compare, row
-from eval.results.numbers import decimals, mean_sd
+from eval.results.numbers import mean_sd, plus_minus
 from eval.results.reference import Published
 
 EPISODE = 1000  # The longest episode: a seed's last episode by a budget must end within this many steps of it.
@@ -73,12 +73,7 @@ def training_table(scores: dict[str, dict[str, np.ndarray]], paper: Published | 
         row = [env]
         if paper:
             mean, spread = paper.scores.get(env, (None, None))
-            digits = decimals(mean or 0.0, spread or 0.0)
-            row.append(
-                "-"
-                if mean is None
-                else f"{mean:.{digits}f}" + (f" ± {spread:.{digits}f}" if spread is not None else "")
-            )
+            row.append("-" if mean is None else plus_minus(mean, spread))
         for arm in arms:
             v = scores[env].get(arm)
             if v is None:

@@ -256,6 +256,11 @@ def _verdict_cell(row: cmp.Comparison | None, arm_finished: bool, baseline: str)
     """One task's cell in the claim table: its verdict, or why it has none."""
     if row is None:
         return f"no {baseline} cells yet" if arm_finished else "no cells"
+    return _marked(row)
+
+
+def _marked(row: cmp.Comparison) -> str:
+    """A verdict as the claim table writes it: `(unsteady)` where an evaluation before the budget reads otherwise."""
     return row.verdict.said + ("" if row.steady else " (unsteady)")
 
 
@@ -311,7 +316,7 @@ def claim_table(groups, step: int, rows: dict, overall: dict, finished: frozense
         found = [mine[e] for e in PAPER_TASKS if e in mine]
         claimed = cmp.claim(found, len(PAPER_TASKS))
         agg = overall.get(pair)
-        overall_word = f"{_verdict_cell(agg, True, baseline)} ({agg.verdict.shown(3)})" if agg else "-"
+        overall_word = f"{_marked(agg)} ({agg.verdict.shown(3)})" if agg else "-"
         lines.append(f"| {arm} - {baseline} ({label}) | " + " | ".join(cells) + f" | **{claimed}** | {overall_word} |")
         notes.append(f"- {arm} - {baseline}: the family is {cmp.family(found)}.")
         shape = design(groups, step, baseline)
