@@ -37,6 +37,20 @@ class LeanAdam(torch.optim.Adam):
                 "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format),
             }
 
+    # Optimizer's bookkeeping (`add_param_group`, which `__init__` calls, `state_dict`, `load_state_dict`) is
+    # wrapped so that dynamo never traces it, and the wrapper imports torch._dynamo at its first call: seconds
+    # of CPU at the start of every eager run, render and test process (tests/test_optim.py). Nothing
+    # calls these inside a compiled update (which calls `step` and `zero_grad`, LeanAdam's own), so they run
+    # unwrapped here.
+    def add_param_group(self, param_group: dict) -> None:  # noqa: D102 (torch.optim.Optimizer's)
+        _unwrapped(torch.optim.Optimizer.add_param_group)(self, param_group)
+
+    def state_dict(self) -> dict:  # noqa: D102 (torch.optim.Optimizer's)
+        return _unwrapped(torch.optim.Optimizer.state_dict)(self)
+
+    def load_state_dict(self, state_dict: dict) -> None:  # noqa: D102 (torch.optim.Optimizer's)
+        _unwrapped(torch.optim.Optimizer.load_state_dict)(self, state_dict)
+
     def __setstate__(self, state):
         # Optimizer's copy/pickle state holds param_groups, not our list: rebuild it.
         super().__setstate__(state)
@@ -80,6 +94,11 @@ class LeanAdam(torch.optim.Adam):
             maximize=False,
         )
         return None
+
+
+def _unwrapped(method):
+    """`method` without torch's `_disable_dynamo` wrapper (functools.wraps keeps the original as `__wrapped__`)."""
+    return getattr(method, "__wrapped__", method)
 
 
 def _adam_arithmetic(params, states, *, lr: float, beta1: float, beta2: float, eps: float) -> None:

@@ -61,3 +61,33 @@ def test_a_deep_copy_steps_its_own_parameters():
     _steps(twin_opt, [twin_a], [[torch.ones(2)]])
     assert torch.equal(a.detach(), torch.full((2,), a[0].item())) and not torch.equal(twin_a, a)
     assert int(twin_opt.state[twin_a]["step"]) == 3 and int(opt.state[a]["step"]) == 2
+
+
+def test_an_eager_run_never_imports_dynamo(tmp_path):
+    """Optimizer's bookkeeping imports torch._dynamo at its first call (seconds of a process's start on a slow
+    CPU); a LeanAdam's life and an eager run and its resume never call it wrapped, so they never pay for it."""
+    import subprocess
+    import sys
+
+    from tests.cli import ROOT
+
+    script = f"""
+import sys
+import torch
+from agents.optim import LeanAdam
+a = torch.ones(2, requires_grad=True)
+opt = LeanAdam([a], 0.1, torch.device("cpu"))
+a.grad = torch.ones(2)
+opt.step()
+LeanAdam([a], 0.1, torch.device("cpu")).load_state_dict(opt.state_dict())
+from configs import smoke
+from launch.training.train import train
+for steps in (130, 160):  # A run, then its resume from the checkpoint at 130.
+    config = smoke.get_config()
+    config.update(num_steps=steps, eval_every=130, checkpoint_every=130, progress=False, workdir={str(tmp_path)!r})
+    train(config)
+assert "torch._dynamo" not in sys.modules, "torch._dynamo was imported"
+"""
+    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "Resumed" in done.stdout, done.stdout
