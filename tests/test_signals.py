@@ -12,13 +12,18 @@ from tests.cli import ROOT, RUN, cli, wait_or_kill
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
-@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_path, sig, code):
+@pytest.mark.parametrize(
+    "sig,code,num_steps",
+    [(signal.SIGINT, 130, 400), (signal.SIGTERM, 143, 200)],
+    ids=["SIGINT-mid-run", "SIGTERM-final"],
+)
+def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_path, sig, code, num_steps):
     """An evaluation of many episodes is abandoned within a step of the signal, not finished first; the
-    resumed run redoes it at the step it was due, as the run never stopped would have."""
+    resumed run redoes it at the step it was due, as the run never stopped would have: an evaluation on the
+    way (step 200 of 400), or the final one (step 200 of 200), which the rerun does once and then finishes."""
     workdir = tmp_path / "run"
     cmd = [RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
-    cmd += ["--config.num_steps=400", "--config.eval_every=200", "--config.eval_episodes=600"]
+    cmd += [f"--config.num_steps={num_steps}", "--config.eval_every=200", "--config.eval_episodes=600"]
     proc = subprocess.Popen([sys.executable, *cmd], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # Step 200's evaluation (600 episodes of 50 steps, seconds) starts once the training rows of step 200 are written.
     train_csv = workdir / "metrics" / "train.csv"
@@ -39,10 +44,11 @@ def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_
     # Resumed: step 200's evaluation is done first, at step 200 (no row was written for the abandoned one).
     again = cli(*cmd)
     assert again.returncode == 0, again.stdout + again.stderr
+    assert "Done:" in again.stdout, again.stdout
     # The abandoned evaluation was never written, so nothing of the history is missing: no warning says so.
     assert "was lost" not in again.stdout + again.stderr, again.stdout + again.stderr
     steps = [line.split(",")[0] for line in (workdir / "metrics" / "eval.csv").read_text().splitlines()[1:]]
-    assert steps == ["200", "400"], steps
+    assert steps == [str(s) for s in range(200, num_steps + 1, 200)], steps
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).

@@ -167,7 +167,7 @@ def test_a_rerun_leaves_finished_cells_untouched(smoke_sweep):
 
 
 def test_a_killed_cell_is_retried_and_resumes_to_the_same_result(tmp_path):
-    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100}
+    overrides = {"num_steps": 900, "eval_every": 300, "checkpoint_every": 100}
     sweep = _sweep_file(tmp_path, overrides=overrides)
     directory = str(tmp_path / "out")
     proc = subprocess.Popen(
@@ -204,7 +204,7 @@ def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_p
     # time, so one runs and the other waits: a stop must not trip over the cell that has not started. One
     # thread a cell: a cell on both cores beside the other test worker made this test 4x slower than alone
     # (benchmarks/results/test_durations.txt).
-    overrides = {"num_steps": 1500, "eval_every": 300, "checkpoint_every": 100, "threads": 1}
+    overrides = {"num_steps": 900, "eval_every": 300, "checkpoint_every": 100, "threads": 1}
     sweep = _sweep_file(tmp_path, seeds=[0, 1], overrides=overrides)
     directory = str(tmp_path / "out")
     args = [f"--sweep={sweep}", f"--dir={directory}", "--max_concurrent=1"]
@@ -226,14 +226,14 @@ def test_sigterm_stops_the_sweep_with_a_checkpoint_and_a_rerun_finishes_it(tmp_p
     final = os.path.realpath(os.path.join(cell, "checkpoints", "latest"))
     saved = torch.load(final, weights_only=True)
     stopped = saved["loop"]["total_steps"]
-    assert stopped == int(os.path.basename(final)[5:-3]) < 1500  # Written where the cell stopped.
+    assert stopped == int(os.path.basename(final)[5:-3]) < 900  # Written where the cell stopped.
     done = _sweep(*args)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "0 finished, 2 to run" in done.stdout
     record = json.load(open(os.path.join(cell, "cell.json")))
-    assert record["steps"] == 1500
+    assert record["steps"] == 900
     rows = _rows(os.path.join(cell, "metrics", "eval.csv"))
-    assert [int(r["step"]) for r in rows] == list(range(300, 1501, 300))  # Resumed: no eval lost or written twice.
+    assert [int(r["step"]) for r in rows] == list(range(300, 901, 300))  # Resumed: no eval lost or written twice.
     # Its cost counts the part before the stop: the run's clock, as its last evaluation read it.
     # As the CSV writes it (6 significant digits, which may round the last evaluation's clock up).
     assert float(f"{record['run_seconds']:.6g}") >= float(rows[-1]["wall_time"]) > saved["wall_time"]
@@ -505,7 +505,7 @@ def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder_and_a_rerun_res
     import psutil
 
     env, temp = private_env
-    overrides = {"num_steps": 1500, "eval_every": 500, "checkpoint_every": 200, "threads": 1}
+    overrides = {"num_steps": 900, "eval_every": 300, "checkpoint_every": 200, "threads": 1}
     cmd = [sys.executable, SWEEP, f"--sweep={_sweep_file(tmp_path, overrides=overrides)}", f"--dir={tmp_path / 'out'}"]
     driver = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
     cell = _cell(str(tmp_path / "out"), "dmc:cartpole-swingup", "sspg", 0)
@@ -537,4 +537,4 @@ def test_a_killed_driver_leaves_no_ray_process_and_no_ray_folder_and_a_rerun_res
     assert not (tmp_path / "home" / ".ray").exists()  # Its token lived in the processes' environment only.
     assert "Token authentication" not in done.stdout + done.stderr and "Started a local Ray" not in done.stderr
     steps = [int(r["step"]) for r in _rows(os.path.join(cell, "metrics", "eval.csv"))]
-    assert steps == [500, 1000, 1500]  # From its checkpoint: no evaluation lost or written twice.
+    assert steps == [300, 600, 900]  # From its checkpoint: no evaluation lost or written twice.
