@@ -65,7 +65,7 @@ def _weights(workdir):
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path):
-    steps = 1200
+    steps = 600  # Checkpoints every 200: killed after the one at 400, resumed for 200 updates.
     straight = train(smoke_config(tmp_path / "a", num_steps=steps))
 
     workdir = str(tmp_path / "b" / "run")

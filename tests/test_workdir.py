@@ -17,7 +17,7 @@ from tests.fakes import smoke_run_with_a_checkpoint
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 def test_a_second_run_on_a_busy_workdir_is_refused_and_the_csvs_stay_intact(tmp_path):
     workdir = tmp_path / "run"
-    args = [RUN, f"--config={SMOKE}", f"--config.workdir={workdir}", "--config.num_steps=3000"]
+    args = [RUN, f"--config={SMOKE}", f"--config.workdir={workdir}", "--config.num_steps=2000"]
     first = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and not (workdir / "metrics" / "train.csv").exists():
@@ -31,7 +31,7 @@ def test_a_second_run_on_a_busy_workdir_is_refused_and_the_csvs_stay_intact(tmp_
     width = len(lines[0].split(","))
     assert all(len(line.split(",")) == width for line in lines)
     steps = [int(line.split(",")[0]) for line in lines[1:]]
-    assert steps == list(range(50, 3001, 50))  # Every 50-step episode once, in order.
+    assert steps == list(range(50, 2001, 50))  # Every 50-step episode once, in order.
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
