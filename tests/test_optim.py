@@ -63,6 +63,7 @@ def test_a_deep_copy_steps_its_own_parameters():
     assert int(twin_opt.state[twin_a]["step"]) == 3 and int(opt.state[a]["step"]) == 2
 
 
+@pytest.mark.slow  # A fresh process that trains: over SLOW_SECONDS here.
 def test_an_eager_run_never_imports_dynamo(tmp_path):
     """Optimizer's bookkeeping imports torch._dynamo at its first call (seconds of a process's start on a slow
     CPU); a LeanAdam's life and an eager run and its resume never call it wrapped, so they never pay for it."""
