@@ -3,8 +3,8 @@
 `authors_code` is the authors' `-log_pi * Q.detach()` with `a` from rsample and their
 `log(1 - tanh(u)^2 + 1e-6)`; `likelihood_ratio` a score-function estimator with the
 mean-Q baseline. The exact tanh correction, with no epsilon, makes the authors' loss
-unbounded below (|mu| passed 1e5 within 1000 updates on InvertedPendulum-v5, measured
-when this test was written); the epsilon keeps it near 150.
+unbounded below (|mu| passed 1e4 within 750 updates on InvertedPendulum-v5, and 1e5 by
+2000 steps); the epsilon keeps it near 150.
 """
 
 import math
@@ -68,8 +68,12 @@ def test_reparameterized_form_is_eq_14():
     ids=["authors_code", "likelihood_ratio"],
 )
 def test_the_score_forms_stay_bounded_with_the_closed_form_entropy(tmp_path, variant, overrides):
-    config = base.make("gym:InvertedPendulum-v5", "forms", variant, num_steps=2000)
-    settings = {"start_steps": 1000, "eval_every": 2000, "eval_episodes": 1, "checkpoint_every": 2000}
+    # About 1000 updates (the preset updates from a batch on: steps 257 to 1250). With the exact tanh correction
+    # in the authors' loss, |mu| passed 1e4 at step 1004 and the actor loss passed -1e4 at step 874 (measured
+    # with this test's task, seed and settings, when it was cut from 2000 steps: its commit says how); at step
+    # 1250 they were near 2.4e4 and -5e4.
+    config = base.make("gym:InvertedPendulum-v5", "forms", variant, num_steps=1250)
+    settings = {"start_steps": 1000, "eval_every": 1250, "eval_episodes": 1, "checkpoint_every": 1250}
     base.apply(config, {**settings, "workdir": str(tmp_path / "run"), "progress": False, **overrides})
     train(config)
     _, rows = read_rows(str(tmp_path / "run" / "metrics" / "train.csv"))
