@@ -217,7 +217,7 @@ LOCK_EVERY = 10.0  # Seconds between the driver's looks at its sweep.lock while 
 def _run(ray, todo, threads: int, done: int, total: int, lock=None) -> int:
     from launch.loggers.terminal import significant
     from launch.sweeping.cell import run_cell
-    from launch.training.train import STOP_FILE
+    from launch.training.signals import STOP_FILE  # Not from train, which imports torch: only cells train.
     from launch.training.workdir_lock import WorkdirLocked
 
     task = ray.remote(run_cell).options(

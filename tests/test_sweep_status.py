@@ -244,3 +244,26 @@ def test_negative_threads_are_one_line_before_ray_starts():
     )
     assert done.returncode == 2 and done.stderr.strip().startswith("error: --threads=-1"), done.stderr
     assert "\n" not in done.stderr.strip()
+
+
+def test_the_sweep_driver_never_imports_torch(tmp_path):
+    """Only the cells train: torch's import (seconds) is no part of a sweep's start. Checked on the driver's path
+    up to Ray's start (a cluster that does not answer ends it there), and for every module `launch/sweep.py`
+    imports, at its top or inside a function (what runs once Ray is up)."""
+    import ast
+
+    source = os.path.join(ROOT, "launch", "sweep.py")
+    modules = sorted(
+        {n.module for n in ast.walk(ast.parse(open(source).read())) if isinstance(n, ast.ImportFrom) and n.module}
+        - {"__future__"}
+    )
+    argv = [source, "--sweep=sweeps/smoke.py", f"--dir={tmp_path / 'out'}", "--ray_address=127.0.0.1:9"]
+    probe = (
+        "import atexit, runpy, sys; "
+        f"atexit.register(lambda: [__import__(m) for m in {modules!r}] and print('torch:', 'torch' in sys.modules)); "
+        f"sys.argv = {argv!r}; runpy.run_path({source!r}, run_name='__main__')"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert "cannot reach Ray at 127.0.0.1:9" in done.stderr, done.stderr  # It went as far as Ray's start.
+    assert "torch: False" in done.stdout, (modules, done.stdout, done.stderr)
+    assert "launch.training.signals" in modules and "launch.sweeping.cell" in modules, modules

@@ -1,5 +1,6 @@
 """The signals that stop a run with a checkpoint: SIGINT (Ctrl-C), SIGTERM (a scheduler, a sweep) and SIGHUP (a
-closed terminal or ssh session), each asking the loop to stop at its next step."""
+closed terminal or ssh session), each asking the loop to stop at its next step; and the STOP file, which does the
+same from outside the process (a sweep's driver writes it into each running cell's workdir)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import sys
 import threading
 
 STOPPING = ("SIGINT", "SIGTERM", "SIGHUP")
+STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
 
 
 @contextlib.contextmanager

@@ -33,11 +33,10 @@ from launch.training.door import at_the_door
 from launch.training.guard import FinitenessGuard, NonFiniteError
 from launch.training.resolve import ConfigError
 from launch.training.run_state import Clock, RunState, Schedule
-from launch.training.signals import stop_on_signals
+from launch.training.signals import STOP_FILE, stop_on_signals
 from launch.training.workdir_lock import WorkdirLock, WorkdirLocked
 
 EVAL_SEED_OFFSET = 10_000  # The evaluation environment's seed is seed + this.
-STOP_FILE = "STOP"  # `touch <workdir>/STOP` stops a run with a checkpoint, as SIGTERM does (sweeps use it).
 STOP_POLL = 100  # Steps between looks for the stop file.
 GPU_GUARD_READ_EVERY = 100  # Updates a GPU run's guard checks on the device between reads (launch/training/guard.py).
 
