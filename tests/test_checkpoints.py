@@ -190,15 +190,20 @@ def test_a_damaged_weight_with_its_checksums_key_renamed_is_refused(tmp_path):
     assert resumed.returncode != 0 and len(err) == 1 and "is damaged" in err[0], resumed.stderr
 
 
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    """Two finished smoke runs, of 600 and 400 steps: (other, mine), which a test copies before changing."""
+    root = tmp_path_factory.mktemp("two_runs")
+    return checkpointed_run(root / "other", steps=600), checkpointed_run(root / "mine", steps=400)
+
+
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
 @pytest.mark.parametrize("how", ["absolute", "relative"])
-def test_latest_pointing_outside_the_runs_own_checkpoints_is_refused(tmp_path, how):
-    import os
+def test_latest_pointing_outside_the_runs_own_checkpoints_is_refused(tmp_path, how, two_runs):
+    import shutil
 
-    from launch.training import checkpoints
-
-    other = checkpointed_run(tmp_path / "other", steps=600)
-    run = checkpointed_run(tmp_path / "mine", steps=400)
+    other = two_runs[0]
+    run = shutil.copytree(two_runs[1], tmp_path / "mine", symlinks=True)
     foreign = checkpoints.list_checkpoints(str(other / "checkpoints"))[-1]
     target = foreign if how == "absolute" else os.path.relpath(foreign, run / "checkpoints")
     latest = run / "checkpoints" / checkpoints.LATEST
@@ -211,10 +216,10 @@ def test_latest_pointing_outside_the_runs_own_checkpoints_is_refused(tmp_path, h
     assert "ckpt-400.pt" in err[0]  # The fix names the run's own newest.
 
 
-def test_latest_as_a_folder_names_the_checkpoints_that_exist(tmp_path):
-    from launch.training import checkpoints
+def test_latest_as_a_folder_names_the_checkpoints_that_exist(tmp_path, two_runs):
+    import shutil
 
-    run = checkpointed_run(tmp_path)
+    run = shutil.copytree(two_runs[1], tmp_path / "mine", symlinks=True)
     latest = run / "checkpoints" / checkpoints.LATEST
     latest.unlink()
     latest.mkdir()

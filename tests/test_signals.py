@@ -23,9 +23,9 @@ def test_a_stop_during_an_evaluation_ends_it_checkpoints_and_exits_non_zero(tmp_
     way (step 200 of 400), or the final one (step 200 of 200), which the rerun does once and then finishes."""
     workdir = tmp_path / "run"
     cmd = [RUN, "--config=configs/smoke.py", f"--config.workdir={workdir}", "--config.progress=False"]
-    cmd += [f"--config.num_steps={num_steps}", "--config.eval_every=200", "--config.eval_episodes=600"]
+    cmd += [f"--config.num_steps={num_steps}", "--config.eval_every=200", "--config.eval_episodes=300"]
     proc = subprocess.Popen([sys.executable, *cmd], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # Step 200's evaluation (600 episodes of 50 steps, seconds) starts once the training rows of step 200 are written.
+    # Step 200's evaluation (300 episodes of 50 steps, seconds) starts once the training rows of step 200 are written.
     train_csv = workdir / "metrics" / "train.csv"
     deadline = time.time() + 300
     while time.time() < deadline and not (train_csv.exists() and "\n200," in train_csv.read_text()):
