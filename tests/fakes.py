@@ -163,6 +163,56 @@ def smoke_run_with_a_checkpoint(root: str, workdir):
     return proc
 
 
+class SerialRay:
+    """What a sweep's driver asks of Ray, in this process: each cell runs at its `remote` call, one after another.
+
+    For a test whose sweep is a step of its setup, not what it checks: no local Ray (seconds to start) and no
+    worker processes (torch's import each).
+    """
+
+    def __init__(self, cpus: int = 2):
+        self._cpus, self._results = cpus, {}
+
+    def remote(self, fn):
+        serial = self
+
+        class _Task:
+            def options(self, **_):
+                return self
+
+            def remote(self, *args):
+                ref = object()
+                try:
+                    serial._results[ref] = (fn(*args), None)
+                except Exception as error:  # noqa: BLE001 - raised at `get`, as Ray does.
+                    serial._results[ref] = (None, error)
+                return ref
+
+        return _Task()
+
+    def cluster_resources(self) -> dict:
+        return {"CPU": self._cpus}
+
+    def wait(self, refs, num_returns=1, timeout=None):
+        return list(refs)[:num_returns], list(refs)[num_returns:]
+
+    def get(self, ref):
+        result, error = self._results.pop(ref)
+        if error is not None:
+            raise error
+        return result
+
+
+def sweep_serially(monkeypatch, *args: str) -> int:
+    """`launch/sweep.py` with `args` run in this process, its cells one after another (`SerialRay`)."""
+    import contextlib
+
+    from launch import sweep
+
+    monkeypatch.setattr(sweep, "_start_ray", lambda threads: contextlib.nullcontext(SerialRay()))
+    return sweep_in_process(*args)
+
+
 def sweep_in_process(*args: str) -> int:
     """`launch/sweep.py` with `args` run in this process (where a test has faked what it calls); its exit code."""
     from absl import flags

@@ -14,7 +14,7 @@ import pytest
 from launch.training import checkpoints
 from launch.training.workdir_lock import WorkdirLock
 from tests.cli import ROOT, SWEEP, cli, one_line_error, started_until, wait_or_kill
-from tests.fakes import fake_run
+from tests.fakes import fake_run, sweep_serially
 from tests.test_sweep import _sweep_file
 
 BAD_SWEEPS = [
@@ -74,11 +74,13 @@ def test_a_second_driver_on_one_dir_is_refused_naming_the_first(tmp_path):
 
 @pytest.mark.slow  # Runs a sweep driver: with the Ray tests, on one worker.
 @pytest.mark.xdist_group("ray")  # Starts a local Ray: with the other Ray tests, on one worker.
-def test_garbled_cell_records_are_set_aside_and_rewritten_from_the_runs(tmp_path):
+def test_garbled_cell_records_are_set_aside_and_rewritten_from_the_runs(tmp_path, monkeypatch):
     out = tmp_path / "out"
     overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
     sweep = _sweep_file(tmp_path, seeds=(0, 1, 2), overrides=overrides)
-    assert cli(SWEEP, f"--sweep={sweep}", f"--dir={out}").returncode == 0
+    # The cells and their records, in this process: the setup. The driver that finds them garbled is the real
+    # one, on a local Ray, where each cell resumes (at its last step) to rewrite its record.
+    assert sweep_serially(monkeypatch, f"--sweep={sweep}", f"--dir={out}") == 0
     cells = [out / "dmc_cartpole-swingup" / "sspg" / f"seed{s}" for s in range(3)]
     before = [json.loads((c / "cell.json").read_text()) for c in cells]
     for cell, garbage in zip(cells, ("[1, 2]", "null", '{"steps": "800"}')):
@@ -86,6 +88,7 @@ def test_garbled_cell_records_are_set_aside_and_rewritten_from_the_runs(tmp_path
     done = cli(SWEEP, f"--sweep={sweep}", f"--dir={out}")
     assert done.returncode == 0, done.stdout + done.stderr
     assert done.stdout.count("is not a cell record; moved to") == 3
+    assert "0 finished, 3 to run." in done.stdout, done.stdout
     for cell, old in zip(cells, before):
         new = json.loads((cell / "cell.json").read_text())
         assert new["steps"] == 200 and len(new["last_eval"]) == 1  # From the run's files, not empty.
