@@ -260,7 +260,7 @@ def test_the_sweep_driver_never_imports_torch(tmp_path):
     argv = [source, "--sweep=sweeps/smoke.py", f"--dir={tmp_path / 'out'}", "--ray_address=127.0.0.1:9"]
     probe = (
         "import atexit, runpy, sys; "
-        f"atexit.register(lambda: [__import__(m) for m in {modules!r}] and print('torch:', 'torch' in sys.modules)); "
+        f"atexit.register(lambda: ([__import__(m) for m in {modules!r}], print('torch:', 'torch' in sys.modules))); "
         f"sys.argv = {argv!r}; runpy.run_path({source!r}, run_name='__main__')"
     )
     done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
