@@ -246,24 +246,46 @@ def test_negative_threads_are_one_line_before_ray_starts():
     assert "\n" not in done.stderr.strip()
 
 
-def test_the_sweep_driver_never_imports_torch(tmp_path):
-    """Only the cells train: torch's import (seconds) is no part of a sweep's start. Checked on the driver's path
-    up to Ray's start (a cluster that does not answer ends it there), and for every module `launch/sweep.py`
-    imports, at its top or inside a function (what runs once Ray is up)."""
+def _imported_modules(source: str) -> list[str]:
+    """Every module `source` imports, at its top or inside a function: `from a.b import c` names a.b, and a.b.c
+    where c is a module."""
     import ast
+    import importlib.util
 
+    modules = set()
+    for node in ast.walk(ast.parse(open(source).read())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module != "__future__":
+            modules.add(node.module)
+            if importlib.util.find_spec(node.module).submodule_search_locations:  # A package: its modules too.
+                names = (f"{node.module}.{alias.name}" for alias in node.names)
+                modules.update(name for name in names if importlib.util.find_spec(name) is not None)
+    return sorted(modules)
+
+
+@pytest.mark.parametrize("flag", ["--ray_address=127.0.0.1:9", "--status"])
+def test_the_sweep_driver_never_imports_torch(tmp_path, flag):
+    """Only the cells train: torch's import (seconds) is no part of a sweep's start or of its `--status`. Checked
+    on the driver's path up to Ray's start (a cluster that does not answer ends it there) and through a status of
+    a partial cell, and for every module `launch/sweep.py` imports (what runs once Ray is up)."""
     source = os.path.join(ROOT, "launch", "sweep.py")
-    modules = sorted(
-        {n.module for n in ast.walk(ast.parse(open(source).read())) if isinstance(n, ast.ImportFrom) and n.module}
-        - {"__future__"}
-    )
-    argv = [source, "--sweep=sweeps/smoke.py", f"--dir={tmp_path / 'out'}", "--ray_address=127.0.0.1:9"]
+    modules = _imported_modules(source)
+    out = tmp_path / "out"
+    if flag == "--status":  # A partial cell, with a checkpoint: the status reads its files.
+        smoke = sweep_file.load_python_file(os.path.join(ROOT, "sweeps", "smoke.py"), "sweep file").get_config()
+        cell = grid.expand(smoke, str(out), check=False)[0]
+        _train_csv(cell.workdir, 150)
+        _checkpoint(cell.workdir, 100)
+    argv = [source, "--sweep=sweeps/smoke.py", f"--dir={out}", flag]
     probe = (
         "import atexit, runpy, sys; "
         f"atexit.register(lambda: ([__import__(m) for m in {modules!r}], print('torch:', 'torch' in sys.modules))); "
         f"sys.argv = {argv!r}; runpy.run_path({source!r}, run_name='__main__')"
     )
     done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert "cannot reach Ray at 127.0.0.1:9" in done.stderr, done.stderr  # It went as far as Ray's start.
+    if flag == "--status":
+        assert "resumes it from its checkpoint at step 100" in done.stdout, done.stdout + done.stderr
+    else:
+        assert "cannot reach Ray at 127.0.0.1:9" in done.stderr, done.stderr  # It went as far as Ray's start.
     assert "torch: False" in done.stdout, (modules, done.stdout, done.stderr)
-    assert "launch.training.signals" in modules and "launch.sweeping.cell" in modules, modules
+    for module in ("launch.training.signals", "launch.sweeping.cell", "launch.sweeping.progress"):
+        assert module in modules, modules

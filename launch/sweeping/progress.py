@@ -13,7 +13,7 @@ import time
 
 from launch.loggers import read_rows
 from launch.sweeping import checks, grid, records
-from launch.training import checkpoints
+from launch.training import checkpoint_files
 
 RATE_WINDOW = 600.0  # Seconds of the run's clock a rate is read over: several episodes, a recent pace.
 
@@ -34,7 +34,7 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
         seconds = _run_seconds(record)
         cost = f" in {_ago(seconds)}" if seconds is not None else ""  # Short cells in s or min, not "0.0 h".
         return "finished", f"{cell.name}: finished, {record['steps']} steps{cost}."
-    saved = checkpoints.list_checkpoints(checkpoints.checkpoint_dir(cell.workdir))
+    saved = checkpoint_files.list_checkpoints(checkpoint_files.checkpoint_dir(cell.workdir))
     trained = _last_training_row(cell)
     if not saved and trained is None:
         return "not started", f"{cell.name}: not started."
@@ -48,7 +48,7 @@ def describe(cell: grid.Cell, now: float | None = None) -> tuple[str, str]:
         )
         parts.append(f"at step {step} of {steps} (train.csv written {_ago(now - written)} ago{pace})")
     if saved:
-        parts.append(f"a rerun resumes it from its checkpoint at step {checkpoints.step_of(saved[-1])}")
+        parts.append(f"a rerun resumes it from its checkpoint at step {checkpoint_files.step_of(saved[-1])}")
     else:
         parts.append("no checkpoint yet: a rerun starts it again")
     if not checks.precision_had_here(cell):

@@ -25,8 +25,8 @@ from typing import Any
 
 import torch
 
-_NAME = re.compile(r"^ckpt-(\d+)\.pt$")
-LATEST = "latest"
+from launch.training.checkpoint_files import LATEST, NAME, checkpoint_dir, list_checkpoints, step_of
+
 # The layout of what a checkpoint holds. 2: networks with a leading seed axis, and the loop's and
 # evaluation environments' states one per seed (the seed-axis change); 1: everything before it.
 FORMAT = 2
@@ -35,18 +35,6 @@ CHECKSUMS = "checksums"  # Per-entry CRC-32s, written with the state and require
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be used or written: missing, corrupt, unsafe, from another run, a full disk."""
-
-
-def checkpoint_dir(workdir: str) -> str:
-    return os.path.join(workdir, "checkpoints")
-
-
-def list_checkpoints(directory: str) -> list[str]:
-    """Complete checkpoint files in `directory`, oldest first."""
-    if not os.path.isdir(directory):
-        return []
-    found = [(int(m.group(1)), n) for n in os.listdir(directory) if (m := _NAME.match(n))]
-    return [os.path.join(directory, n) for _, n in sorted(found)]
 
 
 def outside_workdir(workdir: str) -> str | None:
@@ -211,7 +199,7 @@ def _own_latest(directory: str, latest: str) -> str:
         kind = "a folder" if os.path.isdir(latest) else "a plain file"
         raise CheckpointError(f"{latest} is {kind}, not a link to a checkpoint: {fix}.")
     target = os.readlink(latest)
-    if os.path.basename(target) != target or not _NAME.match(target):
+    if os.path.basename(target) != target or not NAME.match(target):
         raise CheckpointError(
             f"{latest} points at {target}, which is not a checkpoint of {directory} itself (ckpt-<step>.pt beside "
             f"it); a run resumes only from its own checkpoints: {fix}."
@@ -338,12 +326,6 @@ def _offer(path: str) -> str:
     if earlier:
         return f" The previous complete checkpoint is {earlier[-1]}: delete {path} to resume from it."
     return " There is no earlier checkpoint in that folder."
-
-
-def step_of(path: str) -> int:
-    """The step a checkpoint file's name says (`ckpt-<step>.pt`), or -1 for another name."""
-    m = _NAME.match(os.path.basename(path))
-    return int(m.group(1)) if m else -1
 
 
 def saved_agent(state: dict[str, Any]) -> dict[str, Any]:
