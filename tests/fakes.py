@@ -215,15 +215,19 @@ def sweep_serially(monkeypatch, *args: str) -> int:
 
 def sweep_in_process(*args: str) -> int:
     """`launch/sweep.py` with `args` run in this process (where a test has faked what it calls); its exit code."""
+    import signal
+
     from absl import flags
 
     from launch import sweep
 
+    handler = signal.getsignal(signal.SIGTERM)  # The driver takes SIGTERM for its cells; the test process gets it back.
     flags.FLAGS(["sweep.py", *args])
     try:
         return sweep.main(["sweep.py"])
     finally:
         flags.FLAGS.unparse_flags()
+        signal.signal(signal.SIGTERM, handler)
 
 
 @contextlib.contextmanager

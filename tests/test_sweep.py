@@ -16,7 +16,7 @@ import torch
 from launch.sweeping.machine import cpu
 from launch.training import checkpoints
 from launch.training.train import train
-from tests.fakes import smoke_config, sweep_in_process
+from tests.fakes import smoke_config, sweep_in_process, sweep_serially
 
 # Sweeps start a local Ray each: the Ray tests run on one test worker, never two Rays at once, in the slow tier.
 pytestmark = [pytest.mark.xdist_group("ray"), pytest.mark.slow]
@@ -29,6 +29,14 @@ GRID = ("dmc:cartpole-swingup", "dmc:point_reach-easy"), ("sspg", "sac"), (0, 1)
 def _sweep(*args, timeout=900, cwd=ROOT):
     cmd = [sys.executable, SWEEP, *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def _sweep_here(monkeypatch, capsys, *args) -> subprocess.CompletedProcess:
+    """`_sweep`'s answer from a driver in this process, its cells one after another (`tests/fakes.py::SerialRay`):
+    for a test of what the driver makes of a sweep file, where Ray is not what it checks."""
+    code = sweep_serially(monkeypatch, *args)
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["sweep.py", *args], code, out, err)
 
 
 def _sweep_file(tmp_path, name="sweep.py", **fields):
@@ -406,33 +414,40 @@ def test_a_local_rays_env_is_what_its_processes_start_with_and_is_undone_after(m
     assert os.environ["MUJOCO_GL"] == "osmesa" and "SWEEP_TEST_VAR" not in os.environ
 
 
-def test_seed_groups_run_as_one_cell_each_at_the_threads_asked_and_the_table_counts_every_seed(tmp_path):
+def test_seed_groups_run_as_one_cell_each_at_the_threads_asked_and_the_table_counts_every_seed(
+    tmp_path, monkeypatch, capsys
+):
     directory = str(tmp_path / "out")
-    overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
+    # The sweep's configs ask for two threads and --threads for one: one thread, as the other test worker has.
+    overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100, "threads": 2}
     path = _sweep_file(tmp_path, seeds=(0, 1, 2), seeds_per_cell=2, overrides=overrides)
-    done = _sweep(f"--sweep={path}", f"--dir={directory}", "--threads=2", "--max_concurrent=1")
+    done = _sweep_here(
+        monkeypatch, capsys, f"--sweep={path}", f"--dir={directory}", "--threads=1", "--max_concurrent=1"
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     cells = os.path.join(directory, "dmc_cartpole-swingup", "sspg")
     assert sorted(os.listdir(cells)) == ["seed2", "seeds0-1"]  # Two cells: a group of two, and one seed.
-    for cell in ("seeds0-1", "seed2"):  # --threads overrides the configs' one thread, and each record says so.
+    for cell in ("seeds0-1", "seed2"):  # --threads overrides the configs' two threads, and each record says so.
         with open(os.path.join(cells, cell, "cell.json")) as f:
-            assert json.load(f)["threads"] == 2
+            assert json.load(f)["threads"] == 1
     assert "seeds 0-1" in done.stdout
     for seed_dir in ("seeds0-1/seed0", "seeds0-1/seed1", "seed2"):
         assert len(_rows(os.path.join(cells, seed_dir, "metrics", "eval.csv"))) == 2
     assert re.search(r"\| sspg \| 3 \|", _table_page(directory, tmp_path))
-    again = _sweep(f"--sweep={path}", f"--dir={directory}")
+    again = _sweep_here(monkeypatch, capsys, f"--sweep={path}", f"--dir={directory}")
     assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
 
 
-def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun_skips_them(tmp_path):
+def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun_skips_them(
+    tmp_path, monkeypatch, capsys
+):
     """`sspg` and `sspg-fixed` (alpha 0.2 fixed) of one agent: two cells, each its own config and row."""
     directory = str(tmp_path / "out")
     overrides = {"num_steps": 200, "eval_every": 100, "checkpoint_every": 100}
     fixed = {"agent": {"tune_alpha": False, "alpha": 0.2}}
     arms = {"sspg-fixed": {"config": "sspg", "overrides": fixed}}
     path = _sweep_file(tmp_path, agents=("sspg", "sspg-fixed"), arms=arms, overrides=overrides)
-    done = _sweep(f"--sweep={path}", f"--dir={directory}")
+    done = _sweep_here(monkeypatch, capsys, f"--sweep={path}", f"--dir={directory}")
     assert done.returncode == 0, done.stdout + done.stderr
     cells = os.path.join(directory, "dmc_cartpole-swingup")
     assert sorted(os.listdir(cells)) == ["sspg", "sspg-fixed"]
@@ -450,11 +465,13 @@ def test_two_arms_of_one_agent_run_as_separate_cells_labelled_by_arm_and_a_rerun
     assert alphas("sspg")[-1] != pytest.approx(1.0)  # Learned: it has moved from its initial value.
     page = _table_page(directory, tmp_path)
     assert re.search(r"\| sspg \| 1 \|", page) and re.search(r"\| sspg-fixed \| 1 \|", page)
-    again = _sweep(f"--sweep={path}", f"--dir={directory}")
+    again = _sweep_here(monkeypatch, capsys, f"--sweep={path}", f"--dir={directory}")
     assert again.returncode == 0 and "2 cells in" in again.stdout and "2 finished, 0 to run" in again.stdout
     # The arm redefined under the same name: its finished cell is not passed off as the new arm's.
     arms["sspg-fixed"]["overrides"] = {"agent": {"tune_alpha": False, "alpha": 0.1}}
-    changed = _sweep(
+    changed = _sweep_here(
+        monkeypatch,
+        capsys,
         f"--sweep={_sweep_file(tmp_path, 'changed.py', agents=('sspg', 'sspg-fixed'), arms=arms, overrides=overrides)}",
         f"--dir={directory}",
     )

@@ -60,13 +60,12 @@ def test_an_unwritable_dir_and_a_cut_sweep_json_are_one_line(tmp_path):
     one_line_error(done, "sweep.json is unreadable (JSONDecodeError)", warnings=True)
 
 
-@pytest.mark.slow  # Runs a sweep driver: with the Ray tests, on one worker.
-@pytest.mark.xdist_group("ray")  # Starts a local Ray: with the other Ray tests, on one worker.
-def test_a_second_driver_on_one_dir_is_refused_naming_the_first(tmp_path):
+@pytest.mark.slow  # Trains a cell and runs a sweep driver.
+def test_a_second_driver_on_one_dir_is_refused_naming_the_first(tmp_path, monkeypatch):
     out = tmp_path / "out"
     sweep = _sweep_file(tmp_path, overrides={"num_steps": 100, "eval_every": 100, "checkpoint_every": 100})
-    first = cli(SWEEP, f"--sweep={sweep}", f"--dir={out}")  # Claims the folder, runs its one cell.
-    assert first.returncode == 0, first.stderr
+    # The setup, in this process: a first driver claims the folder and runs its one cell.
+    assert sweep_serially(monkeypatch, f"--sweep={sweep}", f"--dir={out}") == 0
     with WorkdirLock(str(out), name="sweep.lock"):  # As a running driver holds it.
         done = cli(SWEEP, f"--sweep={sweep}", f"--dir={out}")
     one_line_error(done, f"is in use by another sweep driver (pid {os.getpid()})", warnings=True)
