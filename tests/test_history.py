@@ -1,6 +1,7 @@
 """A run's history across resumes: damaged or missing metric rows said, reruns that write nothing, the clock carried."""
 
 import os
+import shutil
 
 import pytest
 
@@ -8,6 +9,25 @@ from launch.training import checkpoints
 from launch.training.resolve import ConfigError
 from launch.training.train import train
 from tests.fakes import checkpointed_run, save_edited_checkpoint, smoke_config
+
+
+@pytest.fixture(scope="module")
+def run_of_400(tmp_path_factory):
+    """A finished 400-step smoke run (its checkpoint at the end), which a test copies before damaging it."""
+    root = tmp_path_factory.mktemp("run_of_400")
+    train(smoke_config(root, num_steps=400))
+    return root / "run"
+
+
+@pytest.fixture(scope="module")
+def checkpointed_400(tmp_path_factory):
+    """`checkpointed_run`'s 400 steps (a checkpoint and an evaluation every 200), which a test copies."""
+    return checkpointed_run(tmp_path_factory.mktemp("checkpointed_400"))
+
+
+def _copy(run, tmp_path):
+    """`run` copied to `tmp_path/run`, where `smoke_config(tmp_path)` resumes it (`latest` is a relative link)."""
+    return shutil.copytree(run, tmp_path / "run", symlinks=True)
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
@@ -21,8 +41,8 @@ from tests.fakes import checkpointed_run, save_edited_checkpoint, smoke_config
     ],
     ids=["garbage", "nul", "cut", "garbage-in-the-middle"],
 )
-def test_resume_drops_damaged_metric_rows_with_a_warning_and_keeps_the_rest(tmp_path, damage, lost, capsys):
-    train(smoke_config(tmp_path, num_steps=400))
+def test_resume_drops_damaged_metric_rows_with_a_warning_and_keeps_the_rest(tmp_path, damage, lost, capsys, run_of_400):
+    _copy(run_of_400, tmp_path)
     path = tmp_path / "run" / "metrics" / "train.csv"
     good = path.read_text()
     path.write_text(damage(good))
@@ -79,11 +99,8 @@ def test_a_rerun_of_a_finished_run_adds_no_row_and_a_smaller_num_steps_is_refuse
         (lambda m: (m / "train.csv").write_text(""), ["train.csv has no rows, though the checkpoint is at step 400"]),
     ],
 )
-def test_history_lost_between_runs_is_said_on_resume(tmp_path, capsys, damage, said):
-    from launch.training.train import train
-    from tests.fakes import smoke_config
-
-    run = checkpointed_run(tmp_path)
+def test_history_lost_between_runs_is_said_on_resume(tmp_path, capsys, damage, said, checkpointed_400):
+    run = _copy(checkpointed_400, tmp_path)
     damage(run / "metrics")
     capsys.readouterr()
     train(smoke_config(tmp_path, num_steps=600, checkpoint_every=200, eval_every=200))
@@ -93,12 +110,10 @@ def test_history_lost_between_runs_is_said_on_resume(tmp_path, capsys, damage, s
 
 
 @pytest.mark.slow  # Over SLOW_SECONDS in a full run here (tests/durations.txt).
-def test_a_metrics_file_with_a_foreign_header_is_refused_not_merged(tmp_path):
+def test_a_metrics_file_with_a_foreign_header_is_refused_not_merged(tmp_path, checkpointed_400):
     from launch.loggers.csv import ForeignMetricsFile
-    from launch.training.train import train
-    from tests.fakes import smoke_config
 
-    run = checkpointed_run(tmp_path)
+    run = _copy(checkpointed_400, tmp_path)
     (run / "metrics" / "eval.csv").write_text("garbage;header\n1;2\n")
     with pytest.raises(ForeignMetricsFile, match="does not begin with a metrics header .* move it aside"):
         train(smoke_config(tmp_path, num_steps=600, checkpoint_every=200, eval_every=200))
