@@ -136,7 +136,9 @@ class OffPolicyConfig(AgentConfig):
         SB3 (`learning_starts`), CleanRL, jaxrl and pytorch_sac. The paper's Algorithm 1 updates from the
         first batch on (257, the `:paper` and `:official` presets); with it our SAC's 100k means were about
         half the no-warm-up arm's (Hopper-v5 556 against 1202, Walker2d-v5 357 against 627, 5 seeds each;
-        `docs/results/sac_parity.md`, `sac-no-warmup-updates`), which the field's-protocol study re-runs.
+        `docs/results/sac_parity.md`, `sac-no-warmup-updates`). The field's-protocol study re-ran `sac` with
+        this default on seeds 5-9 (`docs/results/gym100k_field.md`): 801 and 427, +245 [-68, +558] and
+        +70 [-62, +202] over the old protocol's means (95% Welch; two studies described, not a verdict).
       updates_per_step: learner steps per environment step (fractions accumulate).
       init: the networks' initialisation: "xavier" (Xavier-uniform weights and zero biases, the
         authors' code) or "torch" (`nn.Linear`'s default, U(+-1/sqrt(fan_in)) weights and biases,
