@@ -131,8 +131,8 @@ def _eval_and_weights(workdir):
 def test_the_presets_train_and_resume_exactly_from_the_command_line(tmp_path, variant):
     """`--config=configs/hopper.py:<preset>` SIGKILLed after a checkpoint and rerun ends as a run never stopped."""
     settings = ["num_steps=500", "checkpoint_every=300", "eval_every=250", "eval_episodes=1", "progress=False"]
-    if variant == "paper":  # The compiled update's resume from the command line is `official`'s to show; a compile
-        settings.append("compile=False")  # costs each of the three runs more than its training here.
+    if variant == "paper":  # The compiled update's resume from the command line is `official`'s to show: `paper`'s
+        settings.append("compile=False")  # own settings resume eagerly, without a compile in each of its three runs.
 
     def command(workdir):
         flags = [f"--config.{s}" for s in [*settings, f"workdir={workdir}"]]

@@ -271,10 +271,9 @@ def test_the_sweep_driver_never_imports_torch(tmp_path, flag):
     modules = _imported_modules(source)
     out = tmp_path / "out"
     if flag == "--status":  # A partial cell, with a checkpoint: the status reads its files.
-        smoke = sweep_file.load_python_file(os.path.join(ROOT, "sweeps", "smoke.py"), "sweep file").get_config()
-        cell = grid.expand(smoke, str(out), check=False)[0]
-        _train_csv(cell.workdir, 150)
-        _checkpoint(cell.workdir, 100)
+        workdir = _cells(out)[0].workdir  # The smoke sweep's first cell.
+        _train_csv(workdir, 150)
+        _checkpoint(workdir, 100)
     argv = [source, "--sweep=sweeps/smoke.py", f"--dir={out}", flag]
     probe = (
         "import atexit, runpy, sys; "
